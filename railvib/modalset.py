@@ -1,0 +1,200 @@
+"""The undamped modal set: natural frequencies and mass-normalised mode shapes.
+
+A :class:`ModalSet` is the currency between stages: a soil layer's free-free modes,
+a coupled ground, a fixed ground, a track model. It holds the modes of the
+generalised eigenproblem ``K phi = omega^2 M phi`` on a chosen set of kept DOFs
+(the DOFs later stages couple, fix, damp or observe; see :mod:`railvib.soil`).
+
+For symmetric ``K`` the shapes are M-orthonormal, ``Phi^T M Phi = I``. For a
+non-symmetric operator (the W-AFDA finite-difference scheme of thesis Sec. 4.4)
+the right eigenvectors are not M-orthogonal; then the set also carries the left
+eigenvectors ``Psi`` with ``Psi^T M Phi = I`` and ``Psi^T K Phi = diag(omega^2)``.
+Displacements are ``Phi eta``; a nodal force ``F`` enters modal coordinates as
+``Psi^T F``. ``left_shapes`` defaults to ``shapes`` for symmetric systems.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from os import PathLike
+
+import numpy as np
+
+from railvib import h5io
+
+COMPONENT_NAMES = ("x", "y", "z")
+
+
+def _as_groups(groups: dict | None) -> dict[str, np.ndarray]:
+    return {str(k): np.asarray(v, dtype=np.int64).reshape(-1) for k, v in (groups or {}).items()}
+
+
+@dataclass(frozen=True, eq=False)
+class ModalSet:
+    """Undamped modes of a linear structure on its kept DOFs.
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (n,)
+        Natural frequencies in Hz, ascending. Rigid-body modes have ``freq_hz``
+        of (numerically) zero.
+    shapes : ndarray, shape (ndof, n)
+        Right eigenvectors (displacement per unit modal coordinate), in m per
+        sqrt(kg) units: mass-normalised so that ``left_shapes^T M shapes = I``
+        over the full model.
+    coords : ndarray, shape (ndof, 3)
+        Position of each kept DOF in m (x lateral, y along the track, z downwards
+        from the ground surface).
+    component : ndarray, shape (ndof,)
+        Displacement direction of each DOF: 0, 1, 2 for x, y, z.
+    left_shapes : ndarray, shape (ndof, n), optional
+        Left eigenvectors for a non-symmetric operator; ``None`` means the system
+        is symmetric and the left vectors equal ``shapes``.
+    groups : dict of str -> ndarray of int
+        Named DOF index sets into the kept DOFs ("face_x0", "interface",
+        "receivers", "rail", ...), carried along by later stages.
+    mass_kg : ndarray, shape (ndof,), optional
+        Lumped nodal mass of each kept DOF in kg (the diagonal of M), where known.
+    attrs : dict
+        Provenance and health figures (JSON-serialisable), written to HDF5.
+    """
+
+    freq_hz: np.ndarray
+    shapes: np.ndarray
+    coords: np.ndarray
+    component: np.ndarray
+    left_shapes: np.ndarray | None = None
+    groups: dict = field(default_factory=dict)
+    mass_kg: np.ndarray | None = None
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freq = np.asarray(self.freq_hz, dtype=float).reshape(-1)
+        shapes = np.asarray(self.shapes)
+        if shapes.ndim != 2:
+            raise ValueError(f"shapes must be 2-D (ndof, n); got shape {shapes.shape}")
+        ndof, n = shapes.shape
+        if n != freq.size:
+            raise ValueError(f"shapes has {n} columns but freq_hz has {freq.size} entries")
+        coords = np.asarray(self.coords, dtype=float)
+        if coords.shape != (ndof, 3):
+            raise ValueError(f"coords must have shape ({ndof}, 3); got {coords.shape}")
+        comp = np.asarray(self.component, dtype=np.int8).reshape(-1)
+        if comp.size != ndof or (comp.size and (comp.min() < 0 or comp.max() > 2)):
+            raise ValueError(f"component must hold {ndof} values in {{0, 1, 2}}")
+        left = self.left_shapes
+        if left is not None:
+            left = np.asarray(left)
+            if left.shape != shapes.shape:
+                raise ValueError(f"left_shapes shape {left.shape} differs from shapes {shapes.shape}")
+        groups = _as_groups(self.groups)
+        for name, idx in groups.items():
+            if idx.size and (idx.min() < 0 or idx.max() >= ndof):
+                raise ValueError(f"group {name!r} indexes outside 0..{ndof - 1}")
+        mass = None if self.mass_kg is None else np.asarray(self.mass_kg, dtype=float).reshape(-1)
+        if mass is not None and mass.size != ndof:
+            raise ValueError(f"mass_kg must have {ndof} entries; got {mass.size}")
+        for name, value in (("freq_hz", freq), ("shapes", shapes), ("coords", coords),
+                            ("component", comp), ("left_shapes", left), ("groups", groups),
+                            ("mass_kg", mass), ("attrs", dict(self.attrs))):
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n_modes(self) -> int:
+        return self.freq_hz.size
+
+    @property
+    def ndof(self) -> int:
+        return self.shapes.shape[0]
+
+    @property
+    def omega_rad_s(self) -> np.ndarray:
+        """Natural circular frequencies in rad/s, shape (n,)."""
+        return 2.0 * np.pi * self.freq_hz
+
+    @property
+    def left(self) -> np.ndarray:
+        """Left eigenvectors (ndof, n): ``left_shapes`` or ``shapes`` if symmetric."""
+        return self.shapes if self.left_shapes is None else self.left_shapes
+
+    @property
+    def is_symmetric(self) -> bool:
+        return self.left_shapes is None
+
+    def replace(self, **changes) -> "ModalSet":
+        """A new ModalSet with the given fields replaced."""
+        return dataclasses.replace(self, **changes)
+
+    def select_modes(self, index) -> "ModalSet":
+        """A new ModalSet holding only the modes ``index`` (array of int or bool)."""
+        index = np.asarray(index)
+        left = None if self.left_shapes is None else self.left_shapes[:, index]
+        return self.replace(freq_hz=self.freq_hz[index], shapes=self.shapes[:, index], left_shapes=left)
+
+    def below(self, f_max_hz: float) -> "ModalSet":
+        """The modes with ``freq_hz <= f_max_hz``."""
+        return self.select_modes(self.freq_hz <= f_max_hz)
+
+    def group(self, name: str) -> np.ndarray:
+        """DOF indices of group ``name``; KeyError lists the known groups."""
+        try:
+            return self.groups[name]
+        except KeyError:
+            raise KeyError(f"no DOF group {name!r}; this ModalSet has {sorted(self.groups)}") from None
+
+    # ------------------------------------------------------------------ HDF5
+    UNITS = {"freq_hz": "Hz", "shapes": "m/sqrt(kg)", "left_shapes": "m/sqrt(kg)",
+             "coords": "m", "component": "0=x,1=y,2=z", "mass_kg": "kg"}
+
+    def save(self, path: str | PathLike) -> None:
+        """Write to HDF5 atomically (temporary name, then rename)."""
+        with h5io.atomic_h5(path) as h5:
+            h5io.write_header(h5, "ModalSet", provenance=self.attrs.get("provenance"),
+                              health=self.attrs.get("health"), units=self.UNITS)
+            h5.attrs["attrs"] = h5io.to_json({k: v for k, v in self.attrs.items()
+                                              if k not in ("provenance", "health")})
+            write_common(h5, self)
+            h5.create_dataset("freq_hz", data=self.freq_hz)
+            h5.create_dataset("shapes", data=self.shapes)
+            if self.left_shapes is not None:
+                h5.create_dataset("left_shapes", data=self.left_shapes)
+
+    @classmethod
+    def load(cls, path: str | PathLike) -> "ModalSet":
+        """Read a ModalSet written by :meth:`save`.
+
+        Raises
+        ------
+        railvib.h5io.StageFileError
+            For a missing, truncated, foreign or other-kind file.
+        """
+        with h5io.open_stage(path, "ModalSet") as h5:
+            h5io.require(h5, ("freq_hz", "shapes", "coords", "component"))
+            common = read_common(h5)
+            return cls(freq_hz=h5["freq_hz"][...], shapes=h5["shapes"][...],
+                       left_shapes=h5["left_shapes"][...] if "left_shapes" in h5 else None,
+                       **common)
+
+
+def write_common(h5, ms) -> None:
+    """Datasets shared by every modal-set kind: coords, component, mass, groups."""
+    h5.create_dataset("coords", data=ms.coords)
+    h5.create_dataset("component", data=ms.component)
+    if ms.mass_kg is not None:
+        h5.create_dataset("mass_kg", data=ms.mass_kg)
+    grp = h5.create_group("groups")
+    for name, idx in ms.groups.items():
+        grp.create_dataset(name, data=idx)
+
+
+def read_common(h5) -> dict:
+    """Inverse of :func:`write_common`, plus the attrs dict (provenance, health)."""
+    attrs = h5io.read_json_attr(h5, "attrs")
+    attrs["provenance"] = h5io.read_json_attr(h5, "provenance")
+    attrs["health"] = h5io.read_json_attr(h5, "health")
+    return dict(coords=h5["coords"][...], component=h5["component"][...],
+                mass_kg=h5["mass_kg"][...] if "mass_kg" in h5 else None,
+                groups={k: v[...] for k, v in h5["groups"].items()} if "groups" in h5 else {},
+                attrs=attrs)
