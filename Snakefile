@@ -1,0 +1,16 @@
+# railvib: railway ground-vibration prediction workflow.
+# Every rule is one step of the thesis' calculation chain (Sec. 5.4-5.6); every stage
+# writes one HDF5 file under results/. See README.md for the targets.
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/layers.smk"
+include: "workflow/rules/studies.smk"
+
+
+rule all:
+    input:
+        study_targets("mesh_size"),
+    default_target: True

@@ -1,0 +1,78 @@
+"""Stage-file names that depend only on what changes a result.
+
+The layer eigen-analysis is keyed by its geometry, mesh, material and band, so that
+every study and every stage that needs the same layer reuses one file, and a study
+that only scales a layer's material (Sec. 3.11) reuses the base analysis. Names are
+readable and round-trip exactly: :func:`parse_layer_id` inverts :func:`layer_id`.
+
+This module is imported while Snakemake parses the workflow: standard library only.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import asdict, dataclass
+
+
+def fmt(value: float) -> str:
+    """Shortest decimal text that reads back to the same float (``repr``), no exponent
+    for ordinary magnitudes: 0.65 -> '0.65', 2e8 -> '200000000', 1.5e-4 -> '0.00015'."""
+    value = float(value)
+    if value == int(value) and abs(value) < 1e15:
+        return str(int(value))
+    text = repr(value)
+    if "e" in text:
+        text = format(value, ".17f").rstrip("0")
+        assert float(text) == value
+    return text
+
+
+@dataclass(frozen=True)
+class LayerSpec:
+    """One homogeneous layer eigen-analysis (the inputs of ``railvib.soil.layer_modes``).
+
+    Parameters
+    ----------
+    size_m : (lx, ly, lz), m
+    spacing_m : (hx, hy, hz), m (requested; the nearest cell counts are used)
+    youngs_modulus_pa : Pa
+    poisson_ratio : -
+    density_kg_m3 : kg/m^3
+    f_max_hz : Hz
+    """
+
+    size_m: tuple
+    spacing_m: tuple
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    density_kg_m3: float
+    f_max_hz: float
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["size_m"] = list(self.size_m)
+        d["spacing_m"] = list(self.spacing_m)
+        return d
+
+
+_NUM = r"[0-9]+(?:\.[0-9]+)?"
+LAYER_ID_RE = (rf"L{_NUM}x{_NUM}x{_NUM}_h{_NUM}x{_NUM}x{_NUM}_E{_NUM}_nu{_NUM}_rho{_NUM}_f{_NUM}")
+"""Regular expression of a layer id (a Snakemake wildcard constraint)."""
+
+
+def layer_id(spec: LayerSpec) -> str:
+    """File stem of a layer analysis: ``L25x50.05x3_h0.65x0.65x0.375_E150000000_nu0.3_rho2000_f100``."""
+    size = "x".join(fmt(v) for v in spec.size_m)
+    spacing = "x".join(fmt(v) for v in spec.spacing_m)
+    return (f"L{size}_h{spacing}_E{fmt(spec.youngs_modulus_pa)}_nu{fmt(spec.poisson_ratio)}"
+            f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}")
+
+
+def parse_layer_id(text: str) -> LayerSpec:
+    """Inverse of :func:`layer_id`; ValueError for text that is not a layer id."""
+    m = re.fullmatch(rf"L({_NUM})x({_NUM})x({_NUM})_h({_NUM})x({_NUM})x({_NUM})_E({_NUM})_nu({_NUM})"
+                     rf"_rho({_NUM})_f({_NUM})", text)
+    if not m:
+        raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
+    v = [float(g) for g in m.groups()]
+    return LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9])

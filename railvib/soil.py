@@ -1,0 +1,280 @@
+"""Free-free modes of a homogeneous soil layer block (thesis Ch. 4, Sec. 5.4).
+
+:func:`layer_modes` assembles the 4th-order staggered-grid W-AFDA operator of
+:mod:`railvib.fdgrid`, splits it into the block's mirror-symmetry classes, finds every
+mode with ``f <= f_max`` (the six rigid-body modes included) with right and left
+eigenvectors, and returns them on the DOFs later stages use.
+
+Kept DOFs (thesis Sec. 4.5: "it is enough to keep the displacement variables on the
+surfaces of the domain"): for each of the six faces,
+
+* the normal displacement nodes on the face (grid DOFs of the W-AFDA layout), and
+* the two tangential displacements *at the face*, which the W-AFDA grid does not
+  carry: they are extrapolated from the first four interior planes with Eq. 214,
+  whose derivative term uses the free-surface relations (Eqs. 197-198), e.g.
+  ``du/dz(0) = -dw/dx(0)``. These are marked in the group ``"virtual"`` and have
+  ``mass_kg = 0``.
+
+Interior DOFs are never coupled, fixed, damped or observed and are not stored. The
+extrapolation ``E`` is linear, so displacements on the kept DOFs are ``E Phi eta``;
+a force F applied at a kept point enters as ``(E Psi)^T F`` (consistent with the
+virtual work of the interpolated displacement), so the stored left shapes are
+``E Psi``.
+
+Groups: ``face_x0``, ``face_x1``, ``face_y0``, ``face_y1``, ``face_z0`` (top, z = 0),
+``face_z1`` (bottom, z = lz), each with all three components, and ``virtual``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from railvib import eigen, fdgrid, stencils
+from railvib.modalset import ModalSet
+
+log = logging.getLogger(__name__)
+
+FACE_NAMES = ("face_x0", "face_x1", "face_y0", "face_y1", "face_z0", "face_z1")
+SOLVER_OPTIONS = {"method", "dense_limit", "slice_modes", "workers"}
+RIGID_TOL = 1e-9
+"""A mode is rigid when omega^2 < RIGID_TOL * omega_max^2."""
+
+
+def _check_material(E, nu, rho, f_max):
+    for name, val in (("E", E), ("rho", rho), ("f_max", f_max)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be positive and finite; got {val}")
+    if not (-1.0 < nu < 0.5):
+        raise ValueError(f"Poisson's ratio nu must lie in (-1, 0.5); got {nu}")
+
+
+def _axis_ops(mats: dict, grid: fdgrid.Grid, comp: int) -> list:
+    """Per-axis matrices, identity (on comp's points) where not given."""
+    out = []
+    for ax in range(3):
+        if ax in mats:
+            out.append(sp.csr_matrix(mats[ax]))
+        else:
+            npts = grid.field_shape(comp)[ax]
+            out.append(sp.identity(npts, format="csr"))
+    return out
+
+
+def face_operator(grid: fdgrid.Grid):
+    """The linear map from all DOFs to the kept face DOFs.
+
+    Returns
+    -------
+    E : csr, shape (n_kept, ndof)
+    coords : ndarray (n_kept, 3), m
+    component : ndarray (n_kept,)
+    virtual : ndarray (n_kept,) bool
+    face : ndarray (n_kept,) int, index into FACE_NAMES
+    """
+    off = grid.offsets()
+    ndof = grid.ndof
+    blocks, coords, comps, virt, faces = [], [], [], [], []
+    for a in range(3):
+        n_a, h_a, l_a = grid.cells[a], grid.spacing[a], grid.size[a]
+        for side in (0, 1):
+            face_id = 2 * a + side
+            sel = sp.csr_matrix(([1.0], ([0], [0 if side == 0 else n_a])), shape=(1, n_a + 1))
+            for c in range(3):
+                if c == a:   # normal displacement: a grid DOF on the face
+                    ops = {a: sel}
+                    pieces = {c: fdgrid.kron3(*_axis_ops(ops, grid, c))}
+                    is_virtual = False
+                else:        # tangential displacement extrapolated by Eq. 214
+                    x_rows, y_diag = stencils.extrapolate_to_faces(n_a, h_a)
+                    ops_c = {a: x_rows[side]}
+                    d_all = stencils.centre_to_all_nodes_plain(grid.cells[c], grid.spacing[c])
+                    # du_c/dx_a(face) = -du_a/dx_c(face)  (shear stress free, Eqs. 197-198)
+                    ops_a = {a: -y_diag[side, side] * sel, c: d_all}
+                    pieces = {c: fdgrid.kron3(*_axis_ops(ops_c, grid, c)),
+                              a: _kron_other(ops_a, grid, field=a, target=c)}
+                    is_virtual = True
+                nrow = next(iter(pieces.values())).shape[0]
+                row = sp.hstack([pieces.get(f, sp.csr_matrix((nrow, off[f + 1] - off[f]))) for f in range(3)],
+                                format="csr")
+                blocks.append(row)
+                pts = [grid.axis_points(c, ax) for ax in range(3)]
+                pts[a] = np.array([0.0 if side == 0 else l_a])
+                g = np.meshgrid(*pts, indexing="ij")
+                coords.append(np.column_stack([x.ravel() for x in g]))
+                comps.append(np.full(nrow, c, dtype=np.int8))
+                virt.append(np.full(nrow, is_virtual))
+                faces.append(np.full(nrow, face_id))
+    e = sp.vstack(blocks, format="csr")
+    assert e.shape[1] == ndof
+    return e, np.vstack(coords), np.concatenate(comps), np.concatenate(virt), np.concatenate(faces)
+
+
+def _kron_other(ops: dict, grid: fdgrid.Grid, field: int, target: int) -> sp.csr_matrix:
+    """Kronecker operator acting on component ``field`` producing points of ``target``.
+
+    Axes not in ``ops`` are shared centre axes (identity).
+    """
+    mats = []
+    for ax in range(3):
+        if ax in ops:
+            mats.append(sp.csr_matrix(ops[ax]))
+        else:
+            mats.append(sp.identity(grid.field_shape(field)[ax], format="csr"))
+    return fdgrid.kron3(*mats)
+
+
+def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None, symmetry: bool = True,
+                progress=None) -> ModalSet:
+    """Free-free modes of a homogeneous block by the W-AFDA finite-difference scheme.
+
+    Parameters
+    ----------
+    size : (lx, ly, lz)
+        Block dimensions in m; the block occupies [0, lx] x [0, ly] x [0, lz],
+        z = 0 being its top face, z downwards.
+    spacing : (hx, hy, hz)
+        Requested cell sizes in m. Where a spacing does not divide its size, the
+        nearest number of cells is used; the spacing actually used is recorded in
+        ``attrs["health"]["spacing_used_m"]``.
+    E : float
+        Young's modulus in Pa.
+    nu : float
+        Poisson's ratio (-).
+    rho : float
+        Density in kg/m^3.
+    f_max : float
+        Highest natural frequency kept, in Hz.
+    solver : dict, optional
+        ``method`` ("auto", "dense", "slices"), ``dense_limit`` (largest class solved
+        densely, default 3000), ``slice_modes`` (eigenvalues per slice, default 200),
+        ``workers`` (symmetry classes solved in parallel processes, each with one BLAS
+        thread; default 1).
+    symmetry : bool
+        Split the problem into the 8 mirror-symmetry classes of the block (exact for a
+        homogeneous block; 8 small problems instead of one large one).
+    progress : callable(str), optional
+        Receives progress lines (per class and per slice); defaults to logging.
+
+    Returns
+    -------
+    ModalSet
+        Modes with ``freq_hz <= f_max`` ascending, right shapes and left shapes on
+        the kept face DOFs (see module docstring), ``mass_kg`` of the kept DOFs.
+    """
+    _check_material(E, nu, rho, f_max)
+    solver = dict(solver or {})
+    unknown = set(solver) - SOLVER_OPTIONS
+    if unknown:
+        raise ValueError(f"unknown solver option(s) {sorted(unknown)}; allowed: {sorted(SOLVER_OPTIONS)}")
+    if int(solver.get("workers", 1)) < 1:
+        raise ValueError(f"solver workers must be a positive integer; got {solver['workers']}")
+    say = progress or log.info
+    t_start = time.perf_counter()
+    grid = fdgrid.Grid.from_size(size, spacing)
+    k, m = fdgrid.system_matrices(grid, E, nu, rho)
+    e_op, kept_xyz, kept_comp, virtual, face = face_operator(grid)
+    lam_max = (2 * math.pi * f_max) ** 2
+    classes = fdgrid.symmetry_classes(grid) if symmetry else [((), sp.identity(grid.ndof, format="csc"))]
+    say(f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, {len(classes)} symmetry classes, "
+        f"modes to {f_max} Hz")
+    lams, phis, psis, class_info = [], [], [], []
+    max_imag, biorth = 0.0, 0.0
+    jobs = [(i, parity, q, k, m, e_op, lam_max, solver) for i, (parity, q) in enumerate(classes)]
+    results = []
+    for res in _run_classes(jobs, int(solver.get("workers", 1))):
+        for line in res[-1]:
+            say(line)
+        say(f"class {res[0] + 1}/{len(classes)} parity {res[1]}: {res[2]} DOFs, {res[3].size} modes "
+            f"({res[6]['method']}), {res[6]['class_seconds']:.1f} s")
+        results.append(res)
+    for i, parity, q_size, lam_c, phi, psi, band_health, _ in sorted(results, key=lambda r: r[0]):
+        lams.append(lam_c)
+        phis.append(phi)
+        psis.append(psi)
+        max_imag = max(max_imag, band_health["max_rel_imag"])
+        biorth = max(biorth, band_health["biorth_error"])
+        class_info.append(dict(parity=list(parity), n=q_size, modes=int(lam_c.size),
+                               method=band_health["method"], seconds=round(band_health["class_seconds"], 3)))
+    lam = np.concatenate(lams)
+    order = np.argsort(lam, kind="stable")
+    lam = lam[order]
+    shapes = np.hstack(phis)[:, order]
+    left = np.hstack(psis)[:, order]
+    rigid = np.abs(lam) < RIGID_TOL * lam_max
+    freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    freq_hz[rigid] = 0.0
+    vs = math.sqrt(E / (2 * (1 + nu) * rho))
+    health = dict(
+        ndof=grid.ndof, cells=list(grid.cells), spacing_used_m=list(grid.spacing), size_m=list(grid.size),
+        modes_kept=int(lam.size), rigid_modes=int(rigid.sum()), kept_dofs=int(e_op.shape[0]),
+        asymmetry=fdgrid.asymmetry(k, m), max_rel_imag=max_imag, biorth_error=biorth,
+        min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
+        total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=class_info,
+        seconds=round(time.perf_counter() - t_start, 3))
+    mass_kept = _kept_mass(e_op, m, virtual)
+    groups = {name: np.flatnonzero(face == j) for j, name in enumerate(FACE_NAMES)}
+    groups["virtual"] = np.flatnonzero(virtual)
+    provenance = dict(stage="layer_eigen", scheme="W-AFDA (Kristek et al. 2002), 4th order staggered",
+                      size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
+                      youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
+                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry))
+    say(f"done: {lam.size} modes ({int(rigid.sum())} rigid), asymmetry {health['asymmetry']:.3f}, "
+        f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
+    return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
+                    groups=groups, mass_kg=mass_kept, attrs=dict(provenance=provenance, health=health))
+
+
+def _solve_class(job):
+    """Eigen-solve one symmetry class; returns its modes on the kept DOFs."""
+    i, parity, q, k, m, e_op, lam_max, solver = job
+    tc = time.perf_counter()
+    lines = []
+    kc = (q.T @ k @ q).tocsr()
+    mc = np.asarray((q.T @ sp.diags(m) @ q).diagonal()).ravel()
+    a = (sp.diags(1.0 / mc) @ kc).tocsr()
+    band = eigen.band_modes(a, lam_max, method=solver.get("method", "auto"),
+                            dense_limit=int(solver.get("dense_limit", 3000)),
+                            slice_modes=int(solver.get("slice_modes", 200)),
+                            progress=lambda line: lines.append(f"class {i + 1}: {line}"))
+    phi = e_op @ (q @ band.right)
+    psi = e_op @ (q @ (band.left / mc[:, None]))
+    health = dict(band.health, class_seconds=time.perf_counter() - tc)
+    return i, parity, int(q.shape[1]), band.eigenvalues, phi, psi, health, lines
+
+
+def _run_classes(jobs, workers: int):
+    """Solve the classes in order, or in ``workers`` processes with one BLAS thread each."""
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield _solve_class(job)
+        return
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    # fork: the workers share the parent's matrices without pickling; each limits its
+    # BLAS to one thread (two workers with two threads each on two cores thrash).
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
+        futures = [pool.submit(_solve_class_one_thread, job) for job in jobs]
+        for fut in cf.as_completed(futures):
+            yield fut.result()
+
+
+def _solve_class_one_thread(job):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _solve_class(job)
+
+
+def _kept_mass(e_op: sp.csr_matrix, m: np.ndarray, virtual: np.ndarray) -> np.ndarray:
+    """Nodal mass of the kept grid DOFs (their rows of E are unit selectors)."""
+    sel = e_op.copy()
+    sel.data[:] = 1.0
+    out = np.asarray(sel @ m).ravel()
+    out[virtual] = 0.0
+    return out

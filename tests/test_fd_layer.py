@@ -1,0 +1,196 @@
+"""Free-free soil layer modes by the W-AFDA finite differences (railvib.soil, Ch. 4),
+checked against an independent Rayleigh-Ritz (Legendre) reference."""
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from railvib import eigen, fdgrid
+from railvib.soil import layer_modes
+from reference.ritz_block import ritz_block_modes
+
+E, NU, RHO = 200e6, 0.3, 2000.0
+VS = math.sqrt(E / (2 * (1 + NU) * RHO))
+
+
+def test_thesis_layer_size_is_reproduced():
+    """NUMERICS.md: 25 x 50.05 x 3 m at 0.65 m, 8 cells in z -> 74,070 DOFs."""
+    grid = fdgrid.Grid.from_size((25.0, 50.05, 3.0), (0.65, 0.65, 3.0 / 8))
+    assert grid.cells == (38, 77, 8)
+    assert grid.ndof == 74070
+    assert grid.spacing[0] == pytest.approx(25.0 / 38)
+
+
+def test_rigid_fields_carry_no_force_and_mass_is_the_block_mass():
+    grid = fdgrid.Grid.from_size((3.0, 4.0, 2.0), (0.5, 0.5, 0.4))
+    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    xyz, comp = grid.coords()
+    x, y, z = xyz.T
+    fields = [comp == 0, comp == 1, comp == 2,
+              np.where(comp == 0, z, 0) - np.where(comp == 2, x, 0),
+              np.where(comp == 1, z, 0) - np.where(comp == 2, y, 0),
+              np.where(comp == 0, y, 0) - np.where(comp == 1, x, 0)]
+    scale = abs(k).max() * 4.0
+    for f in fields:
+        assert np.abs(k @ f.astype(float)).max() < 1e-12 * scale
+    for c in range(3):
+        assert m[comp == c].sum() == pytest.approx(RHO * 24.0)
+    # the operator is genuinely non-symmetric (NUMERICS.md measured 0.53 at thesis size)
+    assert fdgrid.asymmetry(k, m) > 0.1
+
+
+def test_symmetry_classes_partition_and_commute():
+    grid = fdgrid.Grid.from_size((3.0, 3.5, 2.0), (0.5, 0.5, 0.4))  # odd and even cell counts
+    k, _ = fdgrid.system_matrices(grid, E, NU, RHO)
+    classes = fdgrid.symmetry_classes(grid)
+    q_all = sp.hstack([q for _, q in classes]).tocsc()
+    assert q_all.shape == (grid.ndof, grid.ndof)
+    np.testing.assert_allclose((q_all.T @ q_all).toarray(), np.eye(grid.ndof), atol=1e-14)
+    for _, q in classes:  # each class subspace is invariant under K
+        kc = q.T @ k @ q
+        assert sp.linalg.norm(k @ q - q @ kc) < 1e-12 * sp.linalg.norm(k)
+
+
+@pytest.fixture(scope="module")
+def small_block():
+    return layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0)
+
+
+def test_six_rigid_modes_and_real_positive_elastic_band(small_block):
+    ms = small_block
+    h = ms.attrs["health"]
+    assert h["rigid_modes"] == 6
+    assert np.all(ms.freq_hz[:6] == 0.0)
+    assert ms.freq_hz[6] > 10.0
+    assert np.all(np.diff(ms.freq_hz) >= 0)
+    assert h["max_rel_imag"] < 1e-10
+    assert h["biorth_error"] < 1e-10
+
+
+def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
+    full = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0, symmetry=False)
+    sliced = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0,
+                         solver=dict(method="slices", slice_modes=12))
+    for other in (full, sliced):
+        assert other.n_modes == small_block.n_modes
+        np.testing.assert_allclose(other.freq_hz, small_block.freq_hz, rtol=1e-9, atol=1e-6)
+
+
+def test_left_and_right_vectors_are_biorthonormal_on_the_full_grid():
+    grid = fdgrid.Grid.from_size((3.0, 4.0, 2.0), (0.5, 0.5, 0.4))
+    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    lam_max = (2 * np.pi * 70.0) ** 2
+    band = eigen.dense_band((sp.diags(1 / m) @ k).toarray(), lam_max)
+    phi, psi = band.right, band.left / m[:, None]          # psi^T M phi = I
+    gram = psi.T @ (m[:, None] * phi)
+    assert np.abs(gram - np.eye(phi.shape[1])).max() < 1e-10
+    np.testing.assert_allclose(psi.T @ (k @ phi), np.diag(band.eigenvalues),
+                               atol=1e-8 * lam_max)
+    # right vectors alone are NOT M-orthogonal: the left vectors are needed
+    phin = phi / np.sqrt(np.einsum("ij,ij->j", phi, m[:, None] * phi))
+    cos = np.abs(phin.T @ (m[:, None] * phin)) - np.eye(phi.shape[1])
+    assert cos.max() > 1e-3
+
+
+def test_sliced_band_misses_nothing_on_a_matrix_with_known_spectrum():
+    rng = np.random.default_rng(7)
+    n = 300
+    lam = np.sort(rng.uniform(0.0, 100.0, n))
+    lam[:3] = 0.0
+    s = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    a = sp.csr_matrix(s @ np.diag(lam) @ np.linalg.inv(s))
+    band = eigen.sliced_band(a, 60.0, slice_modes=25)
+    want = lam[lam <= 60.0]
+    assert band.eigenvalues.size == want.size
+    np.testing.assert_allclose(band.eigenvalues, want, atol=1e-8)
+    assert band.health["slices"] > 1
+
+
+# (size, spacing): a brick, a near-cube and a plate with the thesis' 8 cells through
+# its thickness
+ASPECTS = [((4.0, 6.0, 2.0), (1 / 3, 1 / 3, 1 / 3)), ((3.0, 3.5, 3.0), (0.5, 0.5, 0.5)),
+           ((4.5, 6.0, 1.5), (0.25, 0.25, 0.1875))]
+
+
+@pytest.mark.parametrize("size, spacing", ASPECTS)
+def test_frequencies_match_rayleigh_ritz_within_one_percent(size, spacing):
+    h = max(spacing)
+    f_max = 1.05 * VS / (8 * h)           # every mode here has >= ~8 points per S wavelength
+    fd = layer_modes(size, spacing, E, NU, RHO, f_max)
+    ritz = ritz_block_modes(size, E, NU, RHO, f_max=1.3 * f_max, order=(14, 14, 12))
+    ref = ritz.freq_hz[6:]
+    got = fd.freq_hz[6:]
+    resolved = ref <= VS / (8 * h)
+    n = int(resolved.sum())
+    assert n >= 15
+    assert got.size >= n
+    rel = np.abs(got[:n] - ref[:n]) / ref[:n]
+    assert rel.max() < 0.01, rel
+
+
+def test_error_falls_at_fourth_order():
+    size = (4.0, 6.0, 2.0)
+    ritz = ritz_block_modes(size, E, NU, RHO, n_modes=30, order=(14, 16, 10))
+    ref = ritz.freq_hz[6:18]
+    hs, errs = [], []
+    for n_z in (5, 6, 7):
+        h = size[2] / n_z
+        fd = layer_modes(size, (h, h, h), E, NU, RHO, 1.2 * ref[-1])
+        errs.append(np.sqrt(np.mean(((fd.freq_hz[6:18] - ref) / ref) ** 2)))
+        hs.append(h)
+    order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert 3.3 < order < 5.0, (order, errs)
+
+
+def test_mode_shapes_match_ritz_mac():
+    size = (4.0, 6.0, 2.0)
+    h = 1 / 3
+    fd = layer_modes(size, (h, h, h), E, NU, RHO, 60.0)
+    ritz = ritz_block_modes(size, E, NU, RHO, f_max=70.0, order=(14, 16, 10))
+    n = 20
+    ref_shapes = np.vstack([ritz.displacement(fd.coords[fd.component == c], c, modes=np.arange(6, 6 + n))
+                            for c in range(3)])
+    order = np.concatenate([np.flatnonzero(fd.component == c) for c in range(3)])
+    fd_shapes = fd.shapes[order][:, 6:6 + n]
+    # pair modes by frequency; skip pairs that are (nearly) degenerate
+    f = ritz.freq_hz[6:6 + n]
+    gap = np.minimum(np.abs(np.diff(np.r_[-np.inf, f])), np.abs(np.diff(np.r_[f, np.inf]))) / f
+    for j in np.flatnonzero(gap > 0.01):
+        a, b = fd_shapes[:, j], ref_shapes[:, j]
+        mac = (a @ b) ** 2 / ((a @ a) * (b @ b))
+        assert mac > 0.99, (j, mac)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(E=-1.0), "E must be positive"),
+    (dict(nu=0.5), "Poisson's ratio"),
+    (dict(rho=0.0), "rho must be positive"),
+    (dict(f_max=float("nan")), "f_max must be positive"),
+    (dict(spacing=(0.5, 0.5, 1.0)), "needs at least 5|at least 5"),
+    (dict(solver=dict(method="magic")), "solver method"),
+    (dict(solver=dict(tolerance=1)), "unknown solver option"),
+])
+def test_bad_input_is_refused_before_work(kwargs, match):
+    args = dict(size=(3.0, 4.0, 2.0), spacing=(0.5, 0.5, 0.4), E=E, nu=NU, rho=RHO, f_max=50.0)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        layer_modes(**args)
+
+
+def test_face_groups_and_virtual_tangential_dofs(small_block):
+    ms = small_block
+    lx, ly, lz = 3.0, 4.0, 2.0
+    for name, axis, val in (("face_x0", 0, 0), ("face_x1", 0, lx), ("face_y0", 1, 0),
+                            ("face_y1", 1, ly), ("face_z0", 2, 0), ("face_z1", 2, lz)):
+        idx = ms.group(name)
+        np.testing.assert_allclose(ms.coords[idx, axis], val)
+        assert set(ms.component[idx]) == {0, 1, 2}
+        normal = idx[ms.component[idx] == axis]
+        assert not np.isin(normal, ms.group("virtual")).any()
+        assert np.all(ms.mass_kg[normal] > 0)
+    # a rigid translation in x is reproduced exactly on the virtual (extrapolated) DOFs
+    rigid = ms.shapes[:, :6]
+    coef, *_ = np.linalg.lstsq(rigid[ms.component != 0], np.zeros((ms.component != 0).sum()), rcond=None)
+    tx = rigid @ np.linalg.lstsq(rigid, (ms.component == 0).astype(float), rcond=None)[0]
+    np.testing.assert_allclose(tx, (ms.component == 0).astype(float), atol=1e-9)

@@ -1,0 +1,22 @@
+# Thesis Ch. 4 / Sec. 5.4: free-free modal analysis of one homogeneous soil layer block.
+
+
+rule layer_eigen:
+    """Free-free modes (f <= f_max, six rigid modes included) of one layer by the
+    4th-order staggered W-AFDA finite differences. The file name carries geometry,
+    mesh, material and band (railvib.naming), so studies share it."""
+    output:
+        "results/layers/{layer}.h5",
+    log:
+        "logs/layer_eigen/{layer}.log",
+    params:
+        spec=lambda wc: naming.parse_layer_id(wc.layer).as_dict(),
+        solver=solver_options(),
+        code=LAYER_CODE,
+    threads: solver_threads()
+    resources:
+        mem_mb=12000,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/layer_eigen.py"
