@@ -27,24 +27,28 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--f-max", type=float, default=100.0, help="highest frequency kept, Hz")
     ap.add_argument("--method", default="auto", help="solver method: auto, dense, slices")
-    ap.add_argument("--slice-modes", type=int, default=300)
+    ap.add_argument("--slice-modes", type=int, default=400)
+    ap.add_argument("--workers", type=int, default=2, help="symmetry classes solved in parallel")
     ap.add_argument("--dense-limit", type=int, default=3000)
     ap.add_argument("--out", default=None, help="optional HDF5 output")
     args = ap.parse_args()
     t0 = time.perf_counter()
     modes = layer_modes((25.0, 50.05, 3.0), (0.65, 0.65, 3.0 / 8), 150e6, 0.3, 2000.0, args.f_max,
                         solver=dict(method=args.method, slice_modes=args.slice_modes,
-                                    dense_limit=args.dense_limit),
+                                    dense_limit=args.dense_limit, workers=args.workers),
                         progress=lambda line: print(line, flush=True))
     wall = time.perf_counter() - t0
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         modes.save(args.out)
-    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+    # peak resident set of this process and of its (largest) worker process, in GB
+    peak_gb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+               + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * args.workers) / 1024 ** 2
     health = {k: v for k, v in modes.attrs["health"].items() if k != "classes"}
     record = dict(benchmark="layer1_eigen", f_max_hz=args.f_max, wall_s=round(wall, 1),
                   peak_rss_gb=round(peak_gb, 2), modes=modes.n_modes, health=health,
-                  solver=dict(method=args.method, slice_modes=args.slice_modes, dense_limit=args.dense_limit),
+                  solver=dict(method=args.method, slice_modes=args.slice_modes, dense_limit=args.dense_limit,
+                              workers=args.workers), machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
     print(json.dumps(record, indent=1))
     with open(Path(__file__).with_name("results.jsonl"), "a") as fh:

@@ -11,7 +11,7 @@ Two methods, chosen by problem size:
     LAPACK ``geev`` (``scipy.linalg.eig``) with left and right vectors. Exact and
     robust; O(n^3) time and about 5 n^2 doubles of memory.
 ``slices``
-    Spectrum slicing by shift-invert Arnoldi (ARPACK ``eigs``) on a sparse LU
+    Spectrum slicing by shift-invert Arnoldi (ARPACK ``eigs``) on a SuperLU
     factorisation of ``A - sigma I``, and on its transpose for the left vectors.
     Each slice asks for the ``k`` eigenvalues nearest its shift ``sigma``; since the
     spectrum is real, all eigenvalues within the distance ``r`` of the k-th are then
@@ -117,28 +117,13 @@ def dense_band(a: np.ndarray, lam_max: float, lam_min: float = -np.inf) -> BandM
 
 
 def _lu(a: sp.csc_matrix):
-    try:  # PARDISO is several times faster on these 3-D stencils (NUMERICS.md); optional
-        import pypardiso  # noqa: F401
+    """Sparse LU (SuperLU, COLAMD ordering) with plain and transposed solves.
 
-        from pypardiso import PyPardisoSolver
-
-        solver = PyPardisoSolver(mtype=11)
-        solver.set_phase(12)
-        a_csr = sp.csr_matrix(a)
-        solver._check_A(a_csr)
-        solver.factorize(a_csr)
-
-        def solve(b, trans="N"):
-            if trans == "T":
-                solver.set_iparm(12, 2)
-            out = solver.solve(a_csr, np.ascontiguousarray(b))
-            solver.set_iparm(12, 0)
-            return out
-
-        return solve, "pardiso"
-    except Exception:  # pragma: no cover - depends on the optional wheel
-        lu = spla.splu(sp.csc_matrix(a), permc_spec="COLAMD")
-        return (lambda b, trans="N": lu.solve(b, trans=trans)), "superlu"
+    Measured on a thesis layer-1 symmetry class (8,892 DOFs): COLAMD gives the least
+    fill (10.3 M entries; MMD_AT_PLUS_A 17.3 M, MMD_ATA 13.8 M) and 0.019 s per solve.
+    """
+    lu = spla.splu(sp.csc_matrix(a), permc_spec="COLAMD")
+    return (lambda b, trans="N": lu.solve(b, trans=trans)), "superlu"
 
 
 def _slice(a: sp.csr_matrix, sigma: float, k: int, transpose: bool, solve):
@@ -149,7 +134,7 @@ def _slice(a: sp.csr_matrix, sigma: float, k: int, transpose: bool, solve):
     return lam, vec
 
 
-def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 200, progress=None) -> BandModes:
+def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, progress=None) -> BandModes:
     """All eigenpairs with ``lam <= lam_max`` of a sparse matrix with a real spectrum.
 
     Parameters
@@ -221,7 +206,7 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 200, progr
 
 
 def band_modes(a: sp.spmatrix, lam_max: float, *, method: str = "auto", dense_limit: int = 3000,
-               slice_modes: int = 200, progress=None) -> BandModes:
+               slice_modes: int = 400, progress=None) -> BandModes:
     """Eigenpairs of ``a`` with eigenvalue <= ``lam_max`` by the method named (or by size)."""
     if method not in ("auto", "dense", "slices"):
         raise ValueError(f"solver method must be 'auto', 'dense' or 'slices'; got {method!r}")

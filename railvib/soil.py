@@ -151,7 +151,7 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         Highest natural frequency kept, in Hz.
     solver : dict, optional
         ``method`` ("auto", "dense", "slices"), ``dense_limit`` (largest class solved
-        densely, default 3000), ``slice_modes`` (eigenvalues per slice, default 200),
+        densely, default 3000), ``slice_modes`` (eigenvalues per slice, default 400),
         ``workers`` (symmetry classes solved in parallel processes, each with one BLAS
         thread; default 1).
     symmetry : bool
@@ -239,7 +239,7 @@ def _solve_class(job):
     a = (sp.diags(1.0 / mc) @ kc).tocsr()
     band = eigen.band_modes(a, lam_max, method=solver.get("method", "auto"),
                             dense_limit=int(solver.get("dense_limit", 3000)),
-                            slice_modes=int(solver.get("slice_modes", 200)),
+                            slice_modes=int(solver.get("slice_modes", 400)),
                             progress=lambda line: lines.append(f"class {i + 1}: {line}"))
     phi = e_op @ (q @ band.right)
     psi = e_op @ (q @ (band.left / mc[:, None]))

@@ -75,6 +75,15 @@ def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
     for other in (full, sliced):
         assert other.n_modes == small_block.n_modes
         np.testing.assert_allclose(other.freq_hz, small_block.freq_hz, rtol=1e-9, atol=1e-6)
+    # the same displacement/force pairing: sum_r phi_r psi_r^T over the elastic,
+    # non-degenerate modes is independent of each mode's scaling
+    f = small_block.freq_hz
+    iso = np.flatnonzero((f > 0) & (np.abs(np.diff(np.r_[0, f])) > 1e-6 * f) & (np.abs(np.diff(np.r_[f, np.inf])) > 1e-6 * f))
+    for other in (full, sliced):
+        for r in iso[:10]:
+            np.testing.assert_allclose(np.outer(other.shapes[:, r], other.left[:, r]),
+                                       np.outer(small_block.shapes[:, r], small_block.left[:, r]),
+                                       atol=1e-8 * np.abs(np.outer(small_block.shapes[:, r], small_block.left[:, r])).max())
 
 
 def test_left_and_right_vectors_are_biorthonormal_on_the_full_grid():
@@ -105,6 +114,11 @@ def test_sliced_band_misses_nothing_on_a_matrix_with_known_spectrum():
     assert band.eigenvalues.size == want.size
     np.testing.assert_allclose(band.eigenvalues, want, atol=1e-8)
     assert band.health["slices"] > 1
+    # the left vectors are those of A^T (not a copy of the right ones)
+    lam_k = band.eigenvalues
+    assert np.abs(band.left.T @ a.toarray() - lam_k[:, None] * band.left.T).max() < 1e-8 * np.abs(band.left).max() * 100
+    assert np.abs(a.toarray() @ band.right - band.right * lam_k).max() < 1e-8 * np.abs(band.right).max() * 100
+    np.testing.assert_allclose(band.left.T @ band.right, np.eye(lam_k.size), atol=1e-9)
 
 
 # (size, spacing): a brick, a near-cube and a plate with the thesis' 8 cells through

@@ -1,0 +1,1056 @@
+"""Modal toolkit: scale, couple, fix, damp and add dampers in modal coordinates.
+
+Implements thesis Ch. 3 (Secs. 3.5, 3.7-3.11) with the reading of NUMERICS.md
+("Modal coupling (Ch. 3)" and "Non-symmetry has consequences downstream"). Every
+operation takes modal sets and returns a NEW object; nothing is modified in place.
+
+Coordinates and conventions
+---------------------------
+A :class:`~railvib.modalset.ModalSet` holds right shapes ``Phi`` and (for a
+non-symmetric operator) left shapes ``Psi`` with ``Psi^T M Phi = I`` and
+``Psi^T K Phi = Lambda = diag(omega^2)``; the modal equations are
+``q'' + Lambda q = Psi^T F``, ``u = Phi q``.
+
+Constraints (``couple``, ``fix``)
+    A linear constraint ``C u = 0`` on the kept DOFs becomes ``S q = 0`` with
+    ``S = C Phi``. We never partition ``S`` (the ``S_d^-1`` of Eq. 144 is fragile,
+    Sec. 3.10); instead the admissible modal coordinates are ``q = T p`` with
+    ``T`` an orthonormal basis of ``null(S)`` from an SVD. The rank enforced is
+    the number of singular values ``s_i > rank_rtol * s_max`` (default
+    :data:`RANK_RTOL` = 1e-9: far above round-off of redundant constraints,
+    ~1e-16 * n, and far below any constraint that still carries information; the
+    ratios found are reported in ``attrs["health"]``).
+
+    Symmetric inputs: ``T^T T = I``, ``K_p = T^T Lambda T`` (Eqs. 147-149 with an
+    orthonormal ``T``), solved by ``eigh``; new shapes ``Phi T X`` (Eq. 151).
+
+    Non-symmetric inputs (Petrov-Galerkin). The constraint forces are ``C^T mu``
+    (Newton's third law holds whatever the symmetry of ``K``), so in modal
+    coordinates they enter as ``Psi^T C^T mu``. With the trial basis
+    ``T_r = null(C Phi)`` and the test basis ``T_l = null(C Psi)`` (which kills the
+    constraint forces) the constrained equations are::
+
+        (T_l^T T_r) p'' + (T_l^T Lambda T_r) p = T_l^T Psi^T F.
+
+    The small generalised problem ``K_r x = w^2 M_r x`` is solved densely with the
+    real LAPACK ``dgeev`` (so real eigenvalues come out exactly real and complex
+    ones in exact conjugate pairs); left vectors are ``Y^T = X^-1 M_r^-1``, which
+    makes ``Y^T M_r X = I`` exact even inside degenerate clusters. New shapes are
+    ``Phi T_r X`` (right) and ``Psi T_l Y`` (left), so that
+    ``left^T M right = I`` again. The number of test directions equals the rank
+    enforced on the right; ``T_l`` spans the ``n - rank`` least singular directions
+    of ``C Psi``.
+
+Damped modes (``damp``, ``add_dampers``): see :class:`DampedModalSet`.
+
+Scaling: all dense. ``couple``/``fix`` cost O(n^3) time and ~3 n^2 * 8 bytes for
+n retained input modes; ``add_dampers`` costs a dense real eigenproblem of size
+2n, O((2n)^3) time and ~6 (2n)^2 * 8 bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import warnings
+from dataclasses import dataclass, field
+from os import PathLike
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from railvib import h5io
+from railvib.modalset import ModalSet, read_common, write_common
+
+__all__ = [
+    "DampedModalSet", "TruncationWarning", "SpectrumWarning", "scale", "couple", "fix",
+    "damp", "add_dampers", "selection_matrix", "RANK_RTOL", "BAND_MARGIN",
+]
+
+#: Relative singular-value tolerance for the rank of a constraint matrix.
+RANK_RTOL = 1e-9
+#: |omega^2| <= ZERO_RTOL * max(input omega^2) is snapped to exactly 0 (rigid modes).
+ZERO_RTOL = 1e-9
+#: |Im omega^2| <= IMAG_RTOL * max(input omega^2) counts as round-off (real mode). Measured
+#: round-off on the test systems is ~1e-17 relative; 1e-9 leaves a wide margin while a
+#: genuinely complex pair at 1 Hz in a 110 Hz band (|Im| / max ~ 1e-6) is still caught.
+IMAG_RTOL = 1e-9
+#: Inputs should hold modes up to at least BAND_MARGIN * f_max (else TruncationWarning).
+BAND_MARGIN = 1.1
+#: A mode is treated as critically damped (a Jordan pair) when the half-split
+#: |lambda_1 - lambda_2| / 2 of its two eigenvalues is <= CRITICAL_RTOL * c_r.
+CRITICAL_RTOL = 1e-6
+
+
+class TruncationWarning(RuntimeWarning):
+    """The retained input band is too close to the requested f_max: truncation biases the result."""
+
+
+class SpectrumWarning(RuntimeWarning):
+    """Complex, negative or nearly defective eigenvalues were found (and dropped or kept as stated)."""
+
+
+# --------------------------------------------------------------------------- helpers
+def _groups(groups) -> dict[str, np.ndarray]:
+    return {str(k): np.asarray(v, dtype=np.int64).reshape(-1) for k, v in (groups or {}).items()}
+
+
+def _check_positive(value, name: str, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite positive number in {unit}; got {value!r}") from None
+    if not np.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} must be a finite positive number in {unit}; got {value!r}")
+    return v
+
+
+def _check_nonnegative(value, name: str, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number >= 0 in {unit}; got {value!r}") from None
+    if not np.isfinite(v) or v < 0.0:
+        raise ValueError(f"{name} must be a finite number >= 0 in {unit}; got {value!r}")
+    return v
+
+
+def _require(obj, cls, name: str) -> None:
+    if not isinstance(obj, cls):
+        raise TypeError(f"{name} must be a {cls.__name__}; got {type(obj).__name__}")
+
+
+def _as_constraint(C, name: str, ndof: int):
+    """Validate a constraint/selection matrix of shape (n_c, ndof); sparse (CSR) or dense float."""
+    if sp.issparse(C):
+        C = sp.csr_array(C, dtype=float)
+    else:
+        C = np.asarray(C, dtype=float)
+        if C.ndim == 1 and C.size == ndof:
+            C = C.reshape(1, -1)
+        if C.ndim != 2:
+            raise ValueError(f"{name} must be a 2-D matrix (n_c, {ndof}); got an array of shape {C.shape}")
+    if C.shape[1] != ndof:
+        raise ValueError(f"{name} has {C.shape[1]} columns but the modal set has ndof = {ndof}; "
+                         f"{name}.shape = {C.shape}")
+    data = C.data if sp.issparse(C) else C
+    if not np.all(np.isfinite(data)):
+        raise ValueError(f"{name} contains non-finite entries")
+    return C
+
+
+def _matmul(C, X) -> np.ndarray:
+    return np.asarray(C @ X)
+
+
+def _fingerprint(*arrays) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        if sp.issparse(a):
+            a = a.toarray()
+        a = np.ascontiguousarray(np.asarray(a))
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def selection_matrix(ndof: int, index) -> sp.csr_array:
+    """Sparse matrix selecting DOFs ``index`` out of ``ndof``: ``(C u)_k = u[index[k]]``.
+
+    Parameters
+    ----------
+    ndof : int
+        Number of kept DOFs of the modal set the matrix acts on.
+    index : array of int, shape (n_c,)
+
+    Returns
+    -------
+    scipy.sparse.csr_array, shape (n_c, ndof)
+    """
+    index = np.asarray(index, dtype=np.int64).reshape(-1)
+    if index.size and (index.min() < 0 or index.max() >= ndof):
+        raise ValueError(f"index must lie in 0..{ndof - 1}; got min {index.min()}, max {index.max()}")
+    n = index.size
+    return sp.csr_array((np.ones(n), (np.arange(n), index)), shape=(n, ndof))
+
+
+def _warn_band(ms: ModalSet, f_max: float, name: str) -> float:
+    top = float(ms.freq_hz.max()) if ms.n_modes else 0.0
+    if top < BAND_MARGIN * f_max:
+        warnings.warn(
+            f"{name}: highest retained input mode {top:.6g} Hz < {BAND_MARGIN} * f_max = "
+            f"{BAND_MARGIN * f_max:.6g} Hz; modal truncation will bias the result near f_max",
+            TruncationWarning, stacklevel=3)
+    return top
+
+
+def _null_space(S: np.ndarray, rtol: float, rank: int | None = None):
+    """Orthonormal basis T (n, n - rank) of the numerical null space of S (n_c, n).
+
+    ``rank`` is the number of singular values > ``rtol * s_max`` unless given.
+    Returns ``T, rank, s`` (s the singular values, descending).
+    """
+    n = S.shape[1]
+    if S.shape[0] == 0 or n == 0:
+        return np.eye(n), 0, np.zeros(0)
+    try:
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesdd", check_finite=False)
+    except np.linalg.LinAlgError:  # pragma: no cover - gesdd convergence failure
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesvd", check_finite=False)
+    if rank is None:
+        rank = int(np.count_nonzero(s > rtol * s[0])) if s[0] > 0 else 0
+    if rank == 0:
+        return np.eye(n), 0, s
+    if vh.shape[0] == n:
+        return np.ascontiguousarray(vh[rank:].T), rank, s
+    q, _ = sla.qr(vh[:rank].T, mode="full", check_finite=False)
+    return np.ascontiguousarray(q[:, rank:]), rank, s
+
+
+def _sv_health(s: np.ndarray, rank: int, prefix: str = "") -> dict:
+    if s.size == 0 or s[0] == 0:
+        return {f"{prefix}sv_ratio_min_enforced": None, f"{prefix}sv_ratio_max_dropped": None}
+    return {f"{prefix}sv_ratio_min_enforced": float(s[rank - 1] / s[0]) if rank else None,
+            f"{prefix}sv_ratio_max_dropped": float(s[rank] / s[0]) if rank < s.size else 0.0}
+
+
+def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol):
+    """Solve the constrained problem in (stacked) modal coordinates.
+
+    Parameters
+    ----------
+    omega2 : (n,) input eigenvalues omega^2 (rad^2/s^2)
+    S_r : (n_c, n) constraint matrix on right shapes, ``C Phi``
+    S_l : (n_c, n) or None; ``C Psi`` for a non-symmetric set
+    w2_max : float, keep modes with omega^2 <= w2_max
+
+    Returns
+    -------
+    w2 : (k,) ascending; Qr : (n, k); Ql : (n, k) or None; health : dict
+    """
+    n = omega2.size
+    scale = float(omega2.max()) if n and omega2.max() > 0 else 1.0
+    zero_tol = ZERO_RTOL * scale
+    health: dict = {"modes_in": int(n), "n_constraints": int(S_r.shape[0]), "rank_rtol": rank_rtol}
+    Tr, rank, s_r = _null_space(S_r, rank_rtol)
+    health["constraint_rank"] = int(rank)
+    health.update(_sv_health(s_r, rank))
+    m = Tr.shape[1]
+
+    if S_l is None:  # ---------------------------------------------------- symmetric
+        Kr = Tr.T @ (omega2[:, None] * Tr)
+        Kr = 0.5 * (Kr + Kr.T)
+        if m:
+            w2, X = sla.eigh(Kr, subset_by_value=(-np.inf, w2_max + zero_tol), driver="evr")
+        else:
+            w2, X = np.zeros(0), np.zeros((0, 0))
+        neg = w2 < -zero_tol
+        if np.any(neg):  # cannot happen for omega2 >= 0 beyond round-off
+            warnings.warn(f"{int(neg.sum())} negative constrained eigenvalues dropped "
+                          f"(min {w2.min():.3g} rad^2/s^2)", SpectrumWarning, stacklevel=3)
+        keep = ~neg
+        w2, X = w2[keep], X[:, keep]
+        w2 = np.where(np.abs(w2) <= zero_tol, 0.0, w2)
+        keep = w2 <= w2_max
+        w2, X = w2[keep], X[:, keep]
+        Qr = Tr @ X
+        k = w2.size
+        health["orthogonality_error"] = float(np.abs(Qr.T @ Qr - np.eye(k)).max()) if k else 0.0
+        health["stiffness_error_rel"] = (float(np.abs(Qr.T @ (omega2[:, None] * Qr) - np.diag(w2)).max()
+                                              / scale) if k else 0.0)
+        health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r[0])
+                                             if k and s_r.size and s_r[0] > 0 else 0.0)
+        health["modes_kept"] = int(k)
+        health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
+        return w2, Qr, None, health
+
+    # ----------------------------------------------------------------- non-symmetric
+    Tl, _, s_l = _null_space(S_l, rank_rtol, rank=rank)
+    health.update(_sv_health(s_l, rank, prefix="left_"))
+    left_rank = int(np.count_nonzero(s_l > rank_rtol * s_l[0])) if s_l.size and s_l[0] > 0 else 0
+    health["left_constraint_rank"] = left_rank
+    if left_rank != rank:
+        warnings.warn(f"rank of C Psi ({left_rank}) differs from rank of C Phi ({rank}); "
+                      f"using {rank} test constraints", SpectrumWarning, stacklevel=3)
+    if m == 0:
+        health.update(modes_kept=0, n_rigid=0, orthogonality_error=0.0, stiffness_error_rel=0.0,
+                      max_abs_imag_omega2=0.0, n_complex_dropped=0)
+        return np.zeros(0), np.zeros((n, 0)), np.zeros((n, 0)), health
+    Mr = Tl.T @ Tr
+    Kr = Tl.T @ (omega2[:, None] * Tr)
+    lu = sla.lu_factor(Mr, check_finite=False)
+    G = sla.lu_solve(lu, Kr, check_finite=False)
+    lam, V = sla.eig(G, check_finite=False)
+    # real representation: columns (Re v, Im v) for a conjugate pair (dgeev order: +Im first)
+    Xr = np.empty((m, m))
+    lam_re, lam_im = lam.real.copy(), lam.imag.copy()
+    j = 0
+    while j < m:
+        if lam_im[j] == 0.0:
+            Xr[:, j] = V[:, j].real
+            j += 1
+        else:
+            Xr[:, j], Xr[:, j + 1] = V[:, j].real, V[:, j].imag
+            lam_re[j + 1], lam_im[j + 1] = lam_re[j], lam_im[j]
+            j += 2
+    Z = np.linalg.inv(Xr)
+    Y = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)  # Y^T = X^-1 M_r^-1
+    health["cond_eigenvectors_1"] = float(np.linalg.norm(Xr, 1) * np.linalg.norm(Z, 1))
+    imag_tol = IMAG_RTOL * scale
+    cplx = np.abs(lam_im) > imag_tol
+    in_band = lam_re <= w2_max
+    n_cplx = int(np.count_nonzero(cplx & in_band))
+    if n_cplx:
+        warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are "
+                      f"complex (max |Im omega^2| = {np.abs(lam_im[cplx & in_band]).max():.3g}); "
+                      f"dropped", SpectrumWarning, stacklevel=3)
+    neg = (lam_re < -zero_tol) & ~cplx
+    if np.any(neg):
+        warnings.warn(f"{int(neg.sum())} negative reduced eigenvalues dropped "
+                      f"(min {lam_re[neg].min():.3g} rad^2/s^2)", SpectrumWarning, stacklevel=3)
+    keep = ~cplx & ~neg & in_band
+    health["n_complex_dropped"] = n_cplx
+    health["max_abs_imag_omega2"] = float(np.abs(lam_im[keep]).max()) if keep.any() else 0.0
+    health["max_abs_imag_omega2_all"] = float(np.abs(lam_im).max())
+    idx = np.flatnonzero(keep)
+    w2 = lam_re[idx]
+    w2 = np.where(np.abs(w2) <= zero_tol, 0.0, w2)
+    order = np.argsort(w2, kind="stable")
+    idx, w2 = idx[order], w2[order]
+    X, Yk = Xr[:, idx], Y[:, idx]
+    Qr, Ql = Tr @ X, Tl @ Yk
+    k = w2.size
+    health["orthogonality_error"] = float(np.abs(Ql.T @ Qr - np.eye(k)).max()) if k else 0.0
+    health["stiffness_error_rel"] = (float(np.abs(Ql.T @ (omega2[:, None] * Qr) - np.diag(w2)).max()
+                                          / scale) if k else 0.0)
+    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r[0])
+                                         if k and s_r.size and s_r[0] > 0 else 0.0)
+    health["modes_kept"] = int(k)
+    health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
+    return w2, Qr, Ql, health
+
+
+def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.maximum(w2, 0.0)) / (2.0 * np.pi)
+
+
+# --------------------------------------------------------------------------- scale
+def scale(ms: ModalSet, E_ratio: float = 1.0, rho_ratio: float = 1.0) -> ModalSet:
+    """Modes of the same model with Young's modulus times ``a`` and density times ``b``.
+
+    Thesis Sec. 3.11, Eqs. 165-171: ``K -> a K``, ``M -> b M`` gives
+    ``omega -> sqrt(a/b) omega`` and ``phi -> phi / sqrt(b)`` (Eq. 169; also the
+    left shapes). Exact for a homogeneous block (K linear in E, M in rho, same
+    Poisson's ratio). For damped sets scale the undamped modes and damp afterwards
+    (NUMERICS.md: Eq. 172 holds only if every zeta_r is unchanged).
+
+    Parameters
+    ----------
+    ms : ModalSet
+    E_ratio : float
+        ``a = E_new / E_old`` (> 0).
+    rho_ratio : float
+        ``b = rho_new / rho_old`` (> 0).
+
+    Returns
+    -------
+    ModalSet
+        New set: ``freq_hz * sqrt(a/b)``, ``shapes / sqrt(b)``, ``left_shapes / sqrt(b)``,
+        ``mass_kg * b``.
+    """
+    if isinstance(ms, DampedModalSet):
+        raise TypeError("scale() takes an undamped ModalSet: scale the undamped modes, then damp() "
+                        "(Eq. 172 is exact only for unchanged damping ratios; NUMERICS.md)")
+    _require(ms, ModalSet, "ms")
+    a = _check_positive(E_ratio, "E_ratio", "(dimensionless)")
+    b = _check_positive(rho_ratio, "rho_ratio", "(dimensionless)")
+    sb = np.sqrt(b)
+    attrs = dict(ms.attrs)
+    attrs["provenance"] = {"operation": "scale", "E_ratio": a, "rho_ratio": b,
+                           "input": ms.attrs.get("provenance", {})}
+    attrs["health"] = dict(ms.attrs.get("health", {}), modes_kept=int(ms.n_modes))
+    return ms.replace(freq_hz=ms.freq_hz * np.sqrt(a / b), shapes=ms.shapes / sb,
+                      left_shapes=None if ms.left_shapes is None else ms.left_shapes / sb,
+                      mass_kg=None if ms.mass_kg is None else ms.mass_kg * b, attrs=attrs)
+
+
+# --------------------------------------------------------------------------- couple / fix
+def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, str] = ("a", "b"),
+           rank_rtol: float = RANK_RTOL) -> ModalSet:
+    """Rigidly couple two modal sets: ``Ca u_a = Cb u_b`` (thesis Sec. 3.7).
+
+    The constraint in stacked modal coordinates is ``S [q_a; q_b] = 0`` with
+    ``S = [Ca Phi_a, -Cb Phi_b]``; the coupled modes are found in ``null(S)`` (see
+    the module docstring; Petrov-Galerkin with ``[Ca Psi_a, -Cb Psi_b]`` if either
+    set is non-symmetric).
+
+    Parameters
+    ----------
+    a, b : ModalSet
+        Subsystem modes (all retained modes are used; pre-select with ``.below()``).
+    Ca : (n_c, a.ndof) sparse or dense
+        Selects or interpolates (Sec. 3.10) a's displacements at the n_c interface
+        points/directions; dimensionless weights.
+    Cb : (n_c, b.ndof) sparse or dense
+        The same for b, row for row.
+    f_max : float
+        Keep coupled modes with frequency <= f_max (Hz). A
+        :class:`TruncationWarning` is emitted if an input's highest mode is below
+        ``BAND_MARGIN * f_max``.
+    names : (str, str)
+        Group prefixes. The result has groups ``"<names[0]>:<g>"`` for each group g
+        of a, ``"<names[1]>:<g>"`` for each group of b (offset by a.ndof), and the
+        merged union under the bare name ``"<g>"`` (so ``"face_x0"`` of two stacked
+        layers becomes both layers' faces). ``":"`` rather than ``"/"`` because HDF5
+        would turn ``"/"`` into nested groups.
+    rank_rtol : float
+        Relative singular-value tolerance for the constraint rank.
+
+    Returns
+    -------
+    ModalSet
+        Mass-normalised modes on the DOFs of a followed by those of b (coords,
+        component and mass_kg concatenated; an interface DOF appears once per side,
+        each copy carrying its own side's lumped mass; both copies move alike).
+        ``left_shapes`` is None only if both inputs are symmetric.
+    """
+    _require(a, ModalSet, "a")
+    _require(b, ModalSet, "b")
+    f_max = _check_positive(f_max, "f_max", "Hz")
+    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
+    Ca = _as_constraint(Ca, "Ca", a.ndof)
+    Cb = _as_constraint(Cb, "Cb", b.ndof)
+    if Ca.shape[0] != Cb.shape[0]:
+        raise ValueError(f"Ca and Cb must have the same number of rows (constraints); "
+                         f"got Ca.shape = {Ca.shape}, Cb.shape = {Cb.shape}")
+    if (len(names) != 2 or not all(isinstance(s, str) and s and "/" not in s for s in names)
+            or names[0] == names[1]):
+        raise ValueError(f"names must be two distinct non-empty strings without '/'; got {names!r}")
+    top_a = _warn_band(a, f_max, "couple: a")
+    top_b = _warn_band(b, f_max, "couple: b")
+
+    na = a.n_modes
+    omega2 = np.concatenate([a.omega_rad_s ** 2, b.omega_rad_s ** 2])
+    S_r = np.hstack([_matmul(Ca, a.shapes), -_matmul(Cb, b.shapes)])
+    symmetric = a.is_symmetric and b.is_symmetric
+    S_l = None if symmetric else np.hstack([_matmul(Ca, a.left), -_matmul(Cb, b.left)])
+    w2max = (2.0 * np.pi * f_max) ** 2
+    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, w2max, rank_rtol)
+
+    shapes = np.vstack([a.shapes @ Qr[:na], b.shapes @ Qr[na:]])
+    left = None if symmetric else np.vstack([a.left @ Ql[:na], b.left @ Ql[na:]])
+    groups = {f"{names[0]}:{k}": v for k, v in a.groups.items()}
+    groups.update({f"{names[1]}:{k}": v + a.ndof for k, v in b.groups.items()})
+    for k in sorted(set(a.groups) | set(b.groups)):
+        if k in groups:  # a bare name would shadow a prefixed one: keep the prefixed
+            continue
+        parts = []
+        if k in a.groups:
+            parts.append(a.groups[k])
+        if k in b.groups:
+            parts.append(b.groups[k] + a.ndof)
+        groups[k] = np.concatenate(parts)
+    mass = (np.concatenate([a.mass_kg, b.mass_kg])
+            if a.mass_kg is not None and b.mass_kg is not None else None)
+    health.update(modes_in=[int(na), int(b.n_modes)], max_input_freq_hz=[top_a, top_b],
+                  symmetric=bool(symmetric))
+    attrs = {"provenance": {"operation": "couple", "f_max_hz": f_max, "names": list(names),
+                            "n_constraints": int(Ca.shape[0]), "rank_rtol": rank_rtol,
+                            "constraint_fingerprint": _fingerprint(Ca, Cb),
+                            "inputs": [a.attrs.get("provenance", {}), b.attrs.get("provenance", {})]},
+             "health": health}
+    return ModalSet(freq_hz=_freq_from_w2(w2), shapes=shapes, left_shapes=left,
+                    coords=np.vstack([a.coords, b.coords]),
+                    component=np.concatenate([a.component, b.component]),
+                    groups=groups, mass_kg=mass, attrs=attrs)
+
+
+def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL) -> ModalSet:
+    """Impose ``C u = 0`` (fixed faces, symmetry planes; thesis Sec. 3.8).
+
+    Parameters
+    ----------
+    ms : ModalSet
+    C : (n_c, ms.ndof) sparse or dense
+        Constraint rows; a selection matrix (see :func:`selection_matrix`) fixes
+        DOFs, an interpolation matrix fixes interpolated points (Sec. 3.10).
+    f_max : float
+        Keep modes with frequency <= f_max (Hz); TruncationWarning as in :func:`couple`.
+    rank_rtol : float
+        Relative singular-value tolerance for the constraint rank.
+
+    Returns
+    -------
+    ModalSet
+        On the same DOFs (coords, component, groups, mass_kg unchanged).
+    """
+    _require(ms, ModalSet, "ms")
+    f_max = _check_positive(f_max, "f_max", "Hz")
+    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
+    C = _as_constraint(C, "C", ms.ndof)
+    top = _warn_band(ms, f_max, "fix")
+    omega2 = ms.omega_rad_s ** 2
+    S_r = _matmul(C, ms.shapes)
+    S_l = None if ms.is_symmetric else _matmul(C, ms.left_shapes)
+    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol)
+    health.update(max_input_freq_hz=top, symmetric=bool(ms.is_symmetric))
+    attrs = dict(ms.attrs)
+    attrs["provenance"] = {"operation": "fix", "f_max_hz": f_max, "n_constraints": int(C.shape[0]),
+                           "rank_rtol": rank_rtol, "constraint_fingerprint": _fingerprint(C),
+                           "input": ms.attrs.get("provenance", {})}
+    attrs["health"] = health
+    return ms.replace(freq_hz=_freq_from_w2(w2), shapes=ms.shapes @ Qr,
+                      left_shapes=None if Ql is None else ms.left_shapes @ Ql, attrs=attrs)
+
+
+# --------------------------------------------------------------------------- damped sets
+@dataclass(frozen=True, eq=False)
+class DampedModalSet:
+    """Damped (complex) modes of a viscously damped structure on its kept DOFs.
+
+    The state-space eigenproblem (thesis Sec. 3.4) ``A psi' + B psi = 0`` with
+    ``A = [[0, M], [M, C]]``, ``B = [[-M, 0], [0, K]]`` has eigenvectors
+    ``psi = [lambda u; u]`` normalised with the TRANSPOSE, ``psi^T A psi = 1``
+    (Eq. 53; for Rayleigh damping ``u_r = phi_r / sqrt(2 i omega_d,r)``, Eq. 100).
+    Conjugate pairs are stored once. The impulse response (displacement at i per
+    unit impulse at j, m/(N s)) is::
+
+        h_ij(t) = 2 Re sum_r u_ri w_rj exp(lambda_r t)
+                  + sum_s phi^J_si psi^J_sj t exp(sigma_s t),        t >= 0,
+
+    with ``w = left_shapes`` (``= shapes`` when symmetric) and the Jordan part below.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray, shape (n,), complex, 1/s
+        ``lambda_r = -zeta_r omega_r + i omega_d,r`` with ``Im >= 0``. Entries with
+        ``Im == 0`` are REAL eigenvalues (overdamped modes give two, at
+        ``-c/2 +- sqrt(c^2/4 - omega^2)``); each real eigenvalue is a single state
+        (it has no conjugate), so it is stored once with its state vector scaled by
+        ``1/sqrt(2)``: ``u = u_state / sqrt(2)``. Then the same ``2 Re sum`` holds
+        for every entry.
+    shapes : ndarray, shape (ndof, n), complex, m sqrt(s/kg)
+        Displacement parts ``u*`` of the normalised right state eigenvectors.
+    coords, component, groups, mass_kg, attrs
+        As in :class:`~railvib.modalset.ModalSet`.
+    left_shapes : ndarray, shape (ndof, n), complex, optional
+        Displacement parts ``w*`` of the left eigenvectors (non-symmetric
+        operator); ``None`` means ``w* = u*``.
+    jordan_shapes : ndarray, shape (ndof, n_j), real, m/sqrt(kg), optional
+        Modes whose state-space eigenvalue is a double, defective root ``sigma``
+        (a 2x2 Jordan block, no eigenvector basis): undamped rigid-body modes
+        (omega = 0, no mass-proportional damping: ``sigma = 0``, contribution
+        ``phi psi^T t``, the rigid term of Eq. 33) and, exceptionally, critically
+        damped modes (``sigma = -omega``, contribution ``phi psi^T t exp(sigma t)``).
+    jordan_left_shapes : ndarray, shape (ndof, n_j), optional
+        Their left shapes; ``None`` means equal to ``jordan_shapes``.
+    jordan_sigma : ndarray, shape (n_j,), 1/s
+        The double roots (<= 0).
+    """
+
+    eigenvalues: np.ndarray
+    shapes: np.ndarray
+    coords: np.ndarray
+    component: np.ndarray
+    left_shapes: np.ndarray | None = None
+    jordan_shapes: np.ndarray | None = None
+    jordan_left_shapes: np.ndarray | None = None
+    jordan_sigma: np.ndarray | None = None
+    groups: dict = field(default_factory=dict)
+    mass_kg: np.ndarray | None = None
+    attrs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        lam = np.asarray(self.eigenvalues, dtype=complex).reshape(-1)
+        shapes = np.asarray(self.shapes, dtype=complex)
+        if shapes.ndim != 2:
+            raise ValueError(f"shapes must be 2-D (ndof, n); got shape {shapes.shape}")
+        ndof, n = shapes.shape
+        if lam.size != n:
+            raise ValueError(f"shapes has {n} columns but eigenvalues has {lam.size} entries")
+        if np.any(lam.imag < 0) or not np.all(np.isfinite(lam)):
+            raise ValueError("eigenvalues must be finite with Im >= 0 (conjugates are implied)")
+        left = self.left_shapes
+        if left is not None:
+            left = np.asarray(left, dtype=complex)
+            if left.shape != shapes.shape:
+                raise ValueError(f"left_shapes shape {left.shape} differs from shapes {shapes.shape}")
+        js = np.zeros((ndof, 0)) if self.jordan_shapes is None else np.asarray(self.jordan_shapes, float)
+        if js.ndim != 2 or js.shape[0] != ndof:
+            raise ValueError(f"jordan_shapes must have shape ({ndof}, n_j); got {js.shape}")
+        sig = (np.zeros(js.shape[1]) if self.jordan_sigma is None
+               else np.asarray(self.jordan_sigma, float).reshape(-1))
+        if sig.size != js.shape[1] or np.any(sig > 0) or not np.all(np.isfinite(sig)):
+            raise ValueError(f"jordan_sigma must hold {js.shape[1]} finite values <= 0")
+        jl = self.jordan_left_shapes
+        if jl is not None:
+            jl = np.asarray(jl, float)
+            if jl.shape != js.shape:
+                raise ValueError(f"jordan_left_shapes shape {jl.shape} differs from {js.shape}")
+        if js.shape[1] and (left is None) != (jl is None):
+            raise ValueError("jordan_left_shapes must be given exactly when left_shapes is "
+                             "(non-symmetric set with Jordan modes)")
+        coords = np.asarray(self.coords, dtype=float)
+        if coords.shape != (ndof, 3):
+            raise ValueError(f"coords must have shape ({ndof}, 3); got {coords.shape}")
+        comp = np.asarray(self.component, dtype=np.int8).reshape(-1)
+        if comp.size != ndof or (comp.size and (comp.min() < 0 or comp.max() > 2)):
+            raise ValueError(f"component must hold {ndof} values in {{0, 1, 2}}")
+        groups = _groups(self.groups)
+        for name, idx in groups.items():
+            if idx.size and (idx.min() < 0 or idx.max() >= ndof):
+                raise ValueError(f"group {name!r} indexes outside 0..{ndof - 1}")
+        mass = None if self.mass_kg is None else np.asarray(self.mass_kg, dtype=float).reshape(-1)
+        if mass is not None and mass.size != ndof:
+            raise ValueError(f"mass_kg must have {ndof} entries; got {mass.size}")
+        for name, value in (("eigenvalues", lam), ("shapes", shapes), ("left_shapes", left),
+                            ("jordan_shapes", js), ("jordan_left_shapes", jl), ("jordan_sigma", sig),
+                            ("coords", coords), ("component", comp), ("groups", groups),
+                            ("mass_kg", mass), ("attrs", dict(self.attrs))):
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n_modes(self) -> int:
+        """Number of stored eigenvalue entries (conjugates not counted)."""
+        return self.eigenvalues.size
+
+    @property
+    def n_jordan(self) -> int:
+        return self.jordan_sigma.size
+
+    @property
+    def ndof(self) -> int:
+        return self.shapes.shape[0]
+
+    @property
+    def is_symmetric(self) -> bool:
+        return self.left_shapes is None
+
+    @property
+    def left(self) -> np.ndarray:
+        return self.shapes if self.left_shapes is None else self.left_shapes
+
+    @property
+    def jordan_left(self) -> np.ndarray:
+        return self.jordan_shapes if self.jordan_left_shapes is None else self.jordan_left_shapes
+
+    @property
+    def is_real(self) -> np.ndarray:
+        """Boolean mask (n,): entries that are real (overdamped) eigenvalues."""
+        return self.eigenvalues.imag == 0.0
+
+    @property
+    def natural_freq_hz(self) -> np.ndarray:
+        """``|lambda| / 2 pi`` (Hz); the undamped frequency for an oscillatory entry."""
+        return np.abs(self.eigenvalues) / (2.0 * np.pi)
+
+    @property
+    def damped_freq_hz(self) -> np.ndarray:
+        """``Im(lambda) / 2 pi`` (Hz)."""
+        return self.eigenvalues.imag / (2.0 * np.pi)
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        """``-Re(lambda) / |lambda|`` for oscillatory entries; NaN for real entries."""
+        lam = self.eigenvalues
+        with np.errstate(invalid="ignore", divide="ignore"):
+            z = -lam.real / np.abs(lam)
+        return np.where(self.is_real, np.nan, z)
+
+    def group(self, name: str) -> np.ndarray:
+        try:
+            return self.groups[name]
+        except KeyError:
+            raise KeyError(f"no DOF group {name!r}; this DampedModalSet has {sorted(self.groups)}") from None
+
+    def replace(self, **changes) -> "DampedModalSet":
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------------ HDF5
+    UNITS = {"eigenvalues": "1/s", "shapes": "m*sqrt(s/kg)", "left_shapes": "m*sqrt(s/kg)",
+             "jordan_shapes": "m/sqrt(kg)", "jordan_left_shapes": "m/sqrt(kg)", "jordan_sigma": "1/s",
+             "coords": "m", "component": "0=x,1=y,2=z", "mass_kg": "kg"}
+
+    def save(self, path: str | PathLike) -> None:
+        """Write to HDF5 atomically (kind ``"DampedModalSet"``)."""
+        with h5io.atomic_h5(path) as h5:
+            h5io.write_header(h5, "DampedModalSet", provenance=self.attrs.get("provenance"),
+                              health=self.attrs.get("health"), units=self.UNITS)
+            h5.attrs["attrs"] = h5io.to_json({k: v for k, v in self.attrs.items()
+                                              if k not in ("provenance", "health")})
+            write_common(h5, self)
+            h5.create_dataset("eigenvalues", data=self.eigenvalues)
+            h5.create_dataset("shapes", data=self.shapes)
+            if self.left_shapes is not None:
+                h5.create_dataset("left_shapes", data=self.left_shapes)
+            h5.create_dataset("jordan_shapes", data=self.jordan_shapes)
+            h5.create_dataset("jordan_sigma", data=self.jordan_sigma)
+            if self.jordan_left_shapes is not None:
+                h5.create_dataset("jordan_left_shapes", data=self.jordan_left_shapes)
+
+    @classmethod
+    def load(cls, path: str | PathLike) -> "DampedModalSet":
+        """Read a DampedModalSet written by :meth:`save`.
+
+        Raises
+        ------
+        railvib.h5io.StageFileError
+            For a missing, truncated, foreign or other-kind file.
+        """
+        with h5io.open_stage(path, "DampedModalSet") as h5:
+            h5io.require(h5, ("eigenvalues", "shapes", "coords", "component", "jordan_shapes",
+                              "jordan_sigma"))
+            common = read_common(h5)
+            opt = {k: (h5[k][...] if k in h5 else None) for k in ("left_shapes", "jordan_left_shapes")}
+            return cls(eigenvalues=h5["eigenvalues"][...], shapes=h5["shapes"][...],
+                       jordan_shapes=h5["jordan_shapes"][...], jordan_sigma=h5["jordan_sigma"][...],
+                       **opt, **common)
+
+
+# --------------------------------------------------------------------------- damp
+def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
+    """Rayleigh damping ``C = alpha M + beta K`` on undamped modes (thesis Sec. 3.5).
+
+    Each mode has ``c_r = alpha + beta omega_r^2`` (= 2 zeta_r omega_r) and roots
+    of ``lambda^2 + c_r lambda + omega_r^2 = 0``:
+
+    * underdamped (zeta < 1): ``lambda = -c/2 + i omega_d``,
+      ``u* = phi / sqrt(2 i omega_d)`` (Eq. 100), ``w* = psi / sqrt(2 i omega_d)``;
+    * overdamped (zeta > 1, including rigid modes when alpha > 0): two real
+      eigenvalues ``lambda = -c/2 +- delta``, ``delta = sqrt(c^2/4 - omega^2)``,
+      each stored once with ``u* = phi / sqrt(2 (2 lambda + c))`` (complex sqrt;
+      the extra 1/sqrt(2) of a real entry, see :class:`DampedModalSet`); their sum is
+      ``phi psi^T (e^{lambda_1 t} - e^{lambda_2 t}) / (2 delta)``;
+    * critically damped to within ``delta <= CRITICAL_RTOL * c`` and undamped rigid
+      modes (omega = 0 = c): a Jordan pair, ``h = phi psi^T t exp(-c t / 2)``
+      (``phi psi^T t`` for rigid modes, Eq. 33).
+
+    Parameters
+    ----------
+    ms : ModalSet
+        Undamped modes (rigid modes must have ``freq_hz == 0`` exactly to be
+        treated as rigid; a tiny positive frequency is used as given).
+    beta : float
+        Stiffness-proportional coefficient, s (thesis' "damping ratio 0.0004 s").
+    alpha : float
+        Mass-proportional coefficient, 1/s.
+
+    Returns
+    -------
+    DampedModalSet
+    """
+    _require(ms, ModalSet, "ms")
+    beta = _check_nonnegative(beta, "beta", "s")
+    alpha = _check_nonnegative(alpha, "alpha", "1/s")
+    w = ms.omega_rad_s
+    k = w ** 2
+    c = alpha + beta * k
+    disc = c * c - 4.0 * k          # (lambda_1 - lambda_2)^2
+    half_split = 0.5 * np.sqrt(np.abs(disc))
+    jordan = half_split <= CRITICAL_RTOL * c
+    jordan |= (c == 0.0) & (k == 0.0)
+    under = (disc < 0) & ~jordan
+    over = (disc > 0) & ~jordan
+    phi, psi = ms.shapes, ms.left
+    lam_list, u_cols, w_cols, norm_err = [], [], [], 0.0
+    for r in range(ms.n_modes):
+        if under[r]:
+            wd = half_split[r]
+            s = 1.0 / np.sqrt(2j * wd)
+            lam_list.append(complex(-0.5 * c[r], wd))
+            u_cols.append(phi[:, r] * s)
+            w_cols.append(psi[:, r] * s)
+            norm_err = max(norm_err, abs((2 * lam_list[-1] + c[r]) * s * s - 1.0))
+        elif over[r]:
+            for sign in (+1.0, -1.0):
+                lr = -0.5 * c[r] + sign * half_split[r]
+                s = 1.0 / np.sqrt(complex(2.0 * (2.0 * lr + c[r])))
+                lam_list.append(complex(lr, 0.0))
+                u_cols.append(phi[:, r] * s)
+                w_cols.append(psi[:, r] * s)
+                norm_err = max(norm_err, abs((2 * lr + c[r]) * 2 * s * s - 1.0))
+    n = len(lam_list)
+    U = np.column_stack(u_cols) if n else np.zeros((ms.ndof, 0), complex)
+    W = np.column_stack(w_cols) if n else np.zeros((ms.ndof, 0), complex)
+    jl = None if ms.is_symmetric else psi[:, jordan].real.copy()
+    zeta = np.divide(c, 2 * w, out=np.full_like(c, np.inf), where=w > 0)
+    health = {"modes_in": int(ms.n_modes), "modes_kept": int(ms.n_modes), "n_entries": int(n),
+              "n_oscillatory": int(under.sum()), "n_overdamped_modes": int(over.sum()),
+              "n_real_eigenvalues": int(2 * over.sum()), "n_jordan": int(jordan.sum()),
+              "n_rigid": int(np.count_nonzero(jordan & (k == 0))),
+              "zeta_min": float(zeta.min()) if zeta.size else None,
+              "zeta_max_finite": float(zeta[np.isfinite(zeta)].max()) if np.isfinite(zeta).any() else None,
+              "normalisation_error": float(norm_err), "orthogonality_error": 0.0}
+    attrs = {k_: v for k_, v in ms.attrs.items() if k_ not in ("provenance", "health")}
+    attrs["provenance"] = {"operation": "damp", "beta_s": beta, "alpha_1_s": alpha,
+                           "input": ms.attrs.get("provenance", {})}
+    attrs["health"] = health
+    return DampedModalSet(eigenvalues=np.array(lam_list, dtype=complex), shapes=U,
+                          left_shapes=None if ms.is_symmetric else W,
+                          jordan_shapes=phi[:, jordan].real.copy(), jordan_left_shapes=jl,
+                          jordan_sigma=-0.5 * c[jordan], coords=ms.coords, component=ms.component,
+                          groups=ms.groups, mass_kg=ms.mass_kg, attrs=attrs)
+
+
+# --------------------------------------------------------------------------- add_dampers
+def _real_phase(v: np.ndarray) -> complex:
+    """Unit complex p such that v * p is real (for v real up to one complex factor)."""
+    if v.size == 0:
+        return 1.0 + 0j
+    z = v.reshape(-1)[np.argmax(np.abs(v))]
+    return np.conj(z) / abs(z) if z != 0 else 1.0 + 0j
+
+
+def _real_state_basis(dms: DampedModalSet, entries: np.ndarray, jordan_U, jordan_W, jordan_sigma):
+    """Real first-order modal form of the given entries and Jordan modes.
+
+    Returns ``Ur (ndof, m)``, ``Wr (ndof, m)`` (None if symmetric), ``E (m, m)``,
+    ``F (m, m)`` with the modal equations ``E s' = F s + Wr^T f``, ``u = Ur s``.
+
+    A conjugate pair (lambda = a + i b, u, w), i.e. states eta, conj(eta), is
+    written with eta = (xi_1 + i xi_2)/sqrt(2): displacement basis
+    ``sqrt(2) [Re u, -Im u]``, ``E = diag(1, -1)``, ``F = [[a, -b], [-b, -a]]``
+    (a similarity of the complex form ``(I) eta' = Lambda eta``). A real entry is the
+    single state ``sqrt(2) u`` made real by a unit phase (``E = F / lambda = +-1``).
+    A Jordan mode (phi, psi, sigma) uses the states (q', q): displacement ``[0, phi]``,
+    ``E = [[0, 1], [1, c]]``, ``F = [[1, 0], [0, -k]]`` with ``c = -2 sigma``,
+    ``k = sigma^2``.
+    """
+    sym = dms.is_symmetric
+    lam = dms.eigenvalues[entries]
+    U, W = dms.shapes[:, entries], dms.left[:, entries]
+    ndof = dms.ndof
+    cplx = lam.imag > 0
+    m = 2 * int(cplx.sum()) + int((~cplx).sum()) + 2 * jordan_sigma.size
+    Ur = np.zeros((ndof, m))
+    Wr = None if sym else np.zeros((ndof, m))
+    E = np.zeros((m, m))
+    F = np.zeros((m, m))
+    j = 0
+    r2 = np.sqrt(2.0)
+    for r in range(lam.size):
+        a, b = lam[r].real, lam[r].imag
+        if cplx[r]:
+            Ur[:, j], Ur[:, j + 1] = r2 * U[:, r].real, -r2 * U[:, r].imag
+            if not sym:
+                Wr[:, j], Wr[:, j + 1] = r2 * W[:, r].real, -r2 * W[:, r].imag
+            E[j, j], E[j + 1, j + 1] = 1.0, -1.0
+            F[j:j + 2, j:j + 2] = [[a, -b], [-b, -a]]
+            j += 2
+        else:
+            pu = _real_phase(U[:, r])
+            pw = pu if sym else _real_phase(W[:, r])
+            for vec, p in ((U[:, r], pu), (W[:, r], pw)):
+                if np.abs((vec * p).imag).max(initial=0.0) > 1e-8 * np.abs(vec).max(initial=0.0):
+                    raise ValueError(f"entry {int(entries[r])} has a real eigenvalue but its shape is not "
+                                     f"real up to one complex factor; not a valid DampedModalSet")
+            Ur[:, j] = (r2 * U[:, r] * pu).real
+            if not sym:
+                Wr[:, j] = (r2 * W[:, r] * pw).real
+            e = (pu * pw).real
+            e = 1.0 if e >= 0 else -1.0
+            E[j, j], F[j, j] = e, e * a
+            j += 1
+    for s in range(jordan_sigma.size):
+        sg = jordan_sigma[s]
+        Ur[:, j + 1] = jordan_U[:, s]
+        if not sym:
+            Wr[:, j + 1] = jordan_W[:, s]
+        E[j:j + 2, j:j + 2] = [[0.0, 1.0], [1.0, -2.0 * sg]]
+        F[j:j + 2, j:j + 2] = [[1.0, 0.0], [0.0, -sg * sg]]
+        j += 2
+    return Ur, Wr, E, F
+
+
+def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
+    """Scale/rotate columns of X so that X^T E X = I (transpose, complex symmetric).
+
+    Columns belonging to a degenerate eigenvalue (detected by non-negligible
+    off-diagonal entries of X^T E X) are orthogonalised together with the inverse
+    principal square root of their (complex symmetric) Gram block.
+    """
+    G = X.T @ (E @ X)
+    k = G.shape[0]
+    d = np.sqrt(np.abs(np.diag(G)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(G) / np.outer(d, d)
+    np.fill_diagonal(rel, 0.0)
+    link = rel > tol
+    label = -np.ones(k, dtype=int)
+    nclusters, max_cluster = 0, 1
+    Xn = X.astype(complex, copy=True)
+    for i in range(k):
+        if label[i] >= 0:
+            continue
+        stack, members = [i], []
+        label[i] = nclusters
+        while stack:
+            p = stack.pop()
+            members.append(p)
+            for q in np.flatnonzero(link[p] & (label < 0)):
+                label[q] = nclusters
+                stack.append(q)
+        members = np.array(sorted(members))
+        if members.size == 1:
+            Xn[:, members[0]] = X[:, members[0]] / np.sqrt(complex(G[members[0], members[0]]))
+        else:
+            Gc = G[np.ix_(members, members)]
+            Z = np.linalg.inv(sla.sqrtm(Gc.astype(complex)))
+            Xn[:, members] = X[:, members] @ Z
+            max_cluster = max(max_cluster, members.size)
+        nclusters += 1
+    return Xn, max_cluster
+
+
+def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
+    """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
+
+    The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
+    DOF to ground; a row with +1 and -1 entries gives a damper between two DOFs
+    (rail pads). In modal state coordinates the A matrix gains
+    ``D = W^T C^T diag(c) C U`` (NUMERICS.md: ``(I + D) eta' - Lambda eta = 0`` over all
+    modes AND their conjugates, D complex symmetric of rank <= n_d). We solve the
+    same problem in the equivalent REAL form (each conjugate pair rotated to real
+    coordinates, see :func:`_real_state_basis`) so that LAPACK ``dgeev`` returns real
+    (overdamped) eigenvalues exactly real and complex ones in exact conjugate pairs:
+    ``F x = lambda (E + D_r) x``, normalised ``y^T (E + D_r) x = 1`` (symmetric case:
+    ``y = x``, ``x^T (E + D_r) x = 1``); new shapes ``U_r x``, left ``W_r y``.
+    Eigenvalues with ``Im > 0`` are kept (their conjugates are implied), real ones
+    are stored as real entries (see :class:`DampedModalSet`).
+
+    Low rank is exploited only to pass through unchanged the modes the dampers do
+    not touch (``C u* = 0`` and ``C w* = 0``, e.g. by symmetry), including Jordan
+    (rigid) modes, which are first rotated so that untouched combinations separate.
+    Touched Jordan modes enter as 2x2 blocks (a damped rigid mode gets eigenvalues
+    0 and -c/m). Cost: a dense real eigenproblem of size m = 2 n_touched, O(m^3) time,
+    ~6 m^2 * 8 bytes; for large ground sets a secular-equation / Woodbury solver
+    for the rank-n_d update would be needed.
+
+    Parameters
+    ----------
+    dms : DampedModalSet
+    C : (n_d, dms.ndof) sparse or dense
+        Damper DOF map (dimensionless).
+    c : array, shape (n_d,)
+        Damper coefficients, N s/m, >= 0.
+
+    Returns
+    -------
+    DampedModalSet
+    """
+    _require(dms, DampedModalSet, "dms")
+    C = _as_constraint(C, "C", dms.ndof)
+    c = np.asarray(c, dtype=float).reshape(-1)
+    if c.size != C.shape[0]:
+        raise ValueError(f"c must have one coefficient per row of C ({C.shape[0]}); got c.size = {c.size}")
+    if not np.all(np.isfinite(c)) or np.any(c < 0):
+        bad = c[~np.isfinite(c) | (c < 0)]
+        raise ValueError(f"c (damper coefficients, N s/m) must be finite and >= 0; got {bad[:5].tolist()}")
+    sym = dms.is_symmetric
+    sq = np.sqrt(c)[:, None]
+    # -------- which entries / Jordan combinations are touched by the dampers
+    Bu = sq * _matmul(C, dms.shapes)
+    Bw = Bu if sym else sq * _matmul(C, dms.left_shapes)
+    # "untouched" means zero to round-off relative to the largest possible participation
+    # (separate scales: entry shapes are in m sqrt(s/kg), Jordan shapes in m/sqrt(kg))
+    sqc = np.sqrt(c.max()) if c.size else 0.0
+    cnorm = float(abs(C).sum(axis=1).max()) if C.shape[0] else 0.0
+    tiny = np.finfo(float).tiny
+    tol_touch = max(1e-12 * sqc * cnorm * (np.abs(dms.shapes).max() if dms.n_modes else 0.0), tiny)
+    tol_jordan = max(1e-12 * sqc * cnorm * (np.abs(dms.jordan_shapes).max() if dms.n_jordan else 0.0), tiny)
+    touched = (np.abs(Bu).max(axis=0, initial=0.0) > tol_touch) | (np.abs(Bw).max(axis=0, initial=0.0) > tol_touch)
+    entries_t, entries_p = np.flatnonzero(touched), np.flatnonzero(~touched)
+
+    jU_t, jW_t, js_t = [], [], []
+    jU_p, jW_p, js_p = [], [], []
+    for sg in np.unique(dms.jordan_sigma):
+        idx = np.flatnonzero(dms.jordan_sigma == sg)
+        PhiJ, PsiJ = dms.jordan_shapes[:, idx], dms.jordan_left[:, idx]
+        B = sq * _matmul(C, PhiJ)
+        if not sym:
+            B = np.vstack([B, sq * _matmul(C, PsiJ)])
+        _, s, vh = sla.svd(B, full_matrices=True) if B.size else (None, np.zeros(0), np.eye(idx.size))
+        nt = int(np.count_nonzero(s > tol_jordan))
+        V = vh.T  # orthogonal: right rotated by V, left by V^-T = V
+        for store_U, store_W, store_s, cols in ((jU_t, jW_t, js_t, V[:, :nt]), (jU_p, jW_p, js_p, V[:, nt:])):
+            if cols.shape[1]:
+                store_U.append(PhiJ @ cols)
+                store_W.append(PsiJ @ cols)
+                store_s.append(np.full(cols.shape[1], sg))
+
+    def _cat(lst, n=dms.ndof):
+        return np.hstack(lst) if lst else np.zeros((n, 0))
+
+    JU_t, JW_t = _cat(jU_t), _cat(jW_t)
+    Js_t = np.concatenate(js_t) if js_t else np.zeros(0)
+    Ur, Wr, E, F = _real_state_basis(dms, entries_t, JU_t, JW_t, Js_t)
+    m = E.shape[0]
+    health = {"n_dampers": int(c.size), "modes_in": int(dms.n_modes), "jordan_in": int(dms.n_jordan),
+              "entries_passed_through": int(entries_p.size), "state_size": int(m)}
+    if m:
+        Bur = sq * _matmul(C, Ur)
+        Bwr = Bur if sym else sq * _matmul(C, Wr)
+        E2 = E + Bwr.T @ Bur
+        lu = sla.lu_factor(E2, check_finite=False)
+        G = sla.lu_solve(lu, F, check_finite=False)
+        lam, X = sla.eig(G, check_finite=False)
+        keep = lam.imag >= 0
+        n_pos, n_neg = int(np.count_nonzero(lam.imag > 0)), int(np.count_nonzero(lam.imag < 0))
+        if n_pos != n_neg:  # cannot happen with dgeev on a real matrix
+            warnings.warn(f"unpaired complex eigenvalues ({n_pos} vs {n_neg})", SpectrumWarning, stacklevel=2)
+        Z = np.linalg.inv(X)
+        health["cond_eigenvectors_1"] = float(np.linalg.norm(X, 1) * np.linalg.norm(Z, 1))
+        if health["cond_eigenvectors_1"] > 1e12:
+            warnings.warn(f"eigenvector matrix nearly singular (cond_1 = {health['cond_eigenvectors_1']:.3g}):"
+                          f" a (nearly) defective, critically damped pencil; results may be inaccurate",
+                          SpectrumWarning, stacklevel=2)
+        idx = np.flatnonzero(keep)
+        idx = idx[np.argsort(np.abs(lam[idx]), kind="stable")]
+        lam_k, Xk = lam[idx], X[:, idx]
+        if sym:
+            Xk, max_cluster = _symmetric_normalise(Xk, E2)
+            Yk = Xk
+            health["max_degenerate_cluster"] = int(max_cluster)
+        else:
+            Yk = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)[:, idx]  # Y^T = X^-1 E2^-1
+        orth = Yk.T @ (E2 @ Xk) - np.eye(idx.size)
+        resid = F @ Xk - (E2 @ Xk) * lam_k
+        health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
+        health["eigen_residual_rel"] = (float(np.abs(resid).max() / (np.abs(F).max() * np.abs(Xk).max()))
+                                        if idx.size else 0.0)
+        real = lam_k.imag == 0
+        fac = np.where(real, 1.0 / np.sqrt(2.0), 1.0)
+        U_new = (Ur @ Xk) * fac
+        W_new = None if sym else (Wr @ Yk) * fac
+        lam_k = np.where(real, lam_k.real + 0j, lam_k)
+        if np.any(lam_k.real > 1e-12 * np.abs(lam).max()):
+            warnings.warn("eigenvalue with positive real part (unstable) after adding dampers",
+                          SpectrumWarning, stacklevel=2)
+    else:
+        lam_k = np.zeros(0, complex)
+        U_new = np.zeros((dms.ndof, 0), complex)
+        W_new = None if sym else np.zeros((dms.ndof, 0), complex)
+        real = np.zeros(0, bool)
+        health["orthogonality_error"] = 0.0
+    # -------- assemble: new entries, passed-through entries, passed-through Jordan modes
+    lam_out = np.concatenate([lam_k, dms.eigenvalues[entries_p]])
+    U_out = np.hstack([U_new, dms.shapes[:, entries_p]])
+    W_out = None if sym else np.hstack([W_new, dms.left_shapes[:, entries_p]])
+    order = np.argsort(np.abs(lam_out), kind="stable")
+    JU_p, JW_p = _cat(jU_p), _cat(jW_p)
+    Js_p = np.concatenate(js_p) if js_p else np.zeros(0)
+    health.update(modes_kept=int(lam_out.size), n_real_eigenvalues=int(np.count_nonzero(lam_out.imag == 0)),
+                  n_jordan=int(Js_p.size), n_jordan_touched=int(Js_t.size))
+    attrs = {k: v for k, v in dms.attrs.items() if k not in ("provenance", "health")}
+    attrs["provenance"] = {"operation": "add_dampers", "n_dampers": int(c.size),
+                           "c_sum_N_s_m": float(c.sum()), "c_min_N_s_m": float(c.min()) if c.size else None,
+                           "c_max_N_s_m": float(c.max()) if c.size else None,
+                           "dampers_fingerprint": _fingerprint(C, c),
+                           "input": dms.attrs.get("provenance", {})}
+    attrs["health"] = health
+    return dms.replace(eigenvalues=lam_out[order], shapes=U_out[:, order],
+                       left_shapes=None if sym else W_out[:, order],
+                       jordan_shapes=JU_p, jordan_left_shapes=None if sym else JW_p, jordan_sigma=Js_p,
+                       attrs=attrs)
