@@ -115,12 +115,18 @@ ground_mesh:
   size_y_m: 20.15                 # along the track; thesis 50.05 m (= 77 x 0.65 m)
   spacing_m: 1.0                  # in-plane node spacing; thesis 0.65 m (Sec. 5.7)
   nz_cells_per_layer: 8           # cells through each layer's thickness (Sec. 4.6/5.7; >= 5 for the boundary stencils)
+  constraint_spacing_m: 3.0       # Sec. 3.10 reduced constraint points for coupling and fixing; DEFAULT: ~1/3 of the constraints of every face point, fewer than the retained modes (measured: all points lock the coupled layers, 5 modes left)
   min_points_per_wavelength: 2.0  # validator: h <= V_S / (ppw f_max) for every layer at its cut-off
   f_max_hz:                       # mode cut-offs of the chain (thesis values: frequency_limits_hz)
-    layer_1: 40.0                 # eigen-analysis of the top layer; thesis 100 Hz
-    other_layers: 44.0            # eigen-analysis of layers 2, 3, ...; thesis 110 Hz
-    ground_coupling: 36.0         # coupled ground; thesis 90 Hz
-    ground_fixing: 35.6           # after fixing y-ends and the symmetry plane; thesis 89 Hz
+    # DEFAULT: the retained bands are wider relative to the analysis band than the
+    # thesis' 100/110/90/89 Hz, because free-interface modal coupling and fixing need
+    # many more modes than constraints and the small model has few modes: measured on
+    # this preset, layers at 40/44 Hz left 48 coupled modes and fixing 240 points
+    # then left none.
+    layer_1: 60.0                 # eigen-analysis of the top layer; thesis 100 Hz
+    other_layers: 66.0            # eigen-analysis of layers 2, 3, ...; thesis 110 Hz
+    ground_coupling: 54.0         # coupled ground; thesis 90 Hz
+    ground_fixing: 36.0           # after fixing y-ends and the symmetry plane; thesis 89 Hz
     track_ground_coupling: 35.6   # coupled track-ground; not printed, assumed = ground_fixing (thesis 89 Hz)
 
 # FE track model (Sec. 5.3). DEFAULT reduction: target element size 0.20 m instead

@@ -105,7 +105,7 @@ def test_default_preset_is_small(cfg_default):
     gm = cfg_default["ground_mesh"]
     assert gm["size_x_m"] * gm["size_y_m"] <= 0.5 * 25.0 * 50.05
     assert gm["spacing_m"] >= 0.65
-    assert gm["f_max_hz"]["layer_1"] <= 0.5 * 100.0
+    assert gm["f_max_hz"]["ground_fixing"] <= 0.5 * 89.0
     assert cfg_default["solver"]["method"] == "auto"
 
 
@@ -215,8 +215,8 @@ BAD = [
     ("unknown top-level key", _set(("meshstudy",), {}), r"unknown key\(s\) 'meshstudy'"),
     ("missing required key", lambda c: c["soils"]["reference"]["layers"][0].pop("density_kg_m3"),
      r"soils\.reference\.layers\[0\]: 'density_kg_m3' is a required property"),
-    ("fixing above coupling", _set(("ground_mesh", "f_max_hz", "ground_fixing"), 39.0),
-     r"ground_mesh\.f_max_hz\.ground_fixing = 39\.0: allowed <= ground_mesh\.f_max_hz\.ground_coupling"),
+    ("fixing above coupling", _set(("ground_mesh", "f_max_hz", "ground_fixing"), 59.0),
+     r"ground_mesh\.f_max_hz\.ground_fixing = 59\.0: allowed <= ground_mesh\.f_max_hz\.ground_coupling"),
     ("time step too large", _set(("time", "step_s"), 0.005),
      r"time\.step_s = 0\.005: too large"),
     ("section not a string", _set(("studies", "density", "section"), 7.43),

@@ -18,6 +18,9 @@ rvconfig.validate_config(config, REPO / "workflow/schemas/config.schema.yaml")
 
 wildcard_constraints:
     layer=naming.LAYER_ID_RE,
+    ground=r"g[0-9a-f]{10}",
+    beta=r"[0-9]+(\.[0-9]+)?",
+    i=r"[1-9][0-9]*",
 
 
 def code_hash(*modules):
@@ -71,6 +74,133 @@ FIGURES = {
 
 
 def study_targets(study):
+    if study not in FIGURES:
+        return [ground_file(study, case) for st, case in rvconfig.study_cases(config) if st == study]
     """Files a study target produces: its figures (PNG and PDF) and its table."""
     figs = [f"results/figures/{name}.{ext}" for name in FIGURES[study] for ext in ("png", "pdf")]
     return figs + [f"results/studies/{study}/table.csv"]
+
+
+# ------------------------------------------------------------------ ground chain (Sec. 5.4)
+GROUND_CODE = code_hash("ground", "modal", "modalset", "h5io")
+
+
+def _ground_mesh():
+    gm = config["ground_mesh"]
+    return gm["size_x_m"], gm["size_y_m"], gm["spacing_m"], gm["nz_cells_per_layer"], gm["f_max_hz"]
+
+
+def _layer_cut(i):
+    f = _ground_mesh()[4]
+    return f["layer_1"] if i == 0 else f["other_layers"]
+
+
+def _layer_tuple(layer):
+    return (float(layer["thickness_m"]), float(layer["youngs_modulus_pa"]), float(layer["poisson_ratio"]),
+            float(layer["density_kg_m3"]))
+
+
+def _build_ground_registry():
+    """Every ground of every study case, keyed by what changes its modes.
+
+    Returns (grounds, bases):
+      grounds[key] = dict(layers=[(t, E, nu, rho)], beta=..., alpha=..., cases=[(study, case)])
+      bases[(t, nu)] = dict(material=(E, rho), f_max=...) -- one layer eigen-analysis per
+      thickness and Poisson's ratio; every layer of that geometry is obtained from it by
+      exact material scaling (Sec. 3.11), so its band covers f_cut / sqrt(E_ratio / rho_ratio).
+    """
+    lx, ly, h, nz, f = _ground_mesh()
+    grounds, bases = {}, {}
+    for study, case in rvconfig.study_cases(config):
+        soil = rvconfig.case_config(config, study, case)["case"]["soil"]
+        layers = [_layer_tuple(l) for l in soil["layers"]]
+        betas = {float(l.get("rayleigh_beta_s", 0.0)) for l in soil["layers"]}
+        if len(betas) > 1:
+            raise ValueError(f"studies.{study}.cases.{case}: layers with different rayleigh_beta_s {sorted(betas)} "
+                             "need non-proportional damping, which the ground chain does not model")
+        spec = dict(layers=layers, mesh=[lx, ly, h, nz], f_max=dict(f))
+        key = "g" + hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:10]
+        entry = grounds.setdefault(key, dict(layers=layers, beta=betas.pop(), alpha=float(soil.get("rayleigh_alpha_1_s", 0.0)),
+                                             cases=[]))
+        entry["cases"].append((study, case))
+        for i, (t, E, nu, rho) in enumerate(layers):
+            base = bases.setdefault((t, nu), dict(material=(E, rho), f_max=0.0))
+            e_b, rho_b = base["material"]
+            need = _layer_cut(i) / math.sqrt((E / e_b) / (rho / rho_b))
+            base["f_max"] = max(base["f_max"], need)
+    return grounds, bases
+
+
+import math  # noqa: E402
+
+GROUNDS, LAYER_BASES = _build_ground_registry()
+
+
+def ground_of(study, case):
+    for key, entry in GROUNDS.items():
+        if (study, case) in entry["cases"]:
+            return key
+    raise ValueError(f"no ground for study {study!r} case {case!r}")
+
+
+def ground_entry(key):
+    try:
+        return GROUNDS[key]
+    except KeyError:
+        raise ValueError(f"unknown ground {key!r}; the config defines {sorted(GROUNDS)}") from None
+
+
+def base_layer_id(key, i):
+    """Layer id of the eigen-analysis that layer i of ground `key` is scaled from."""
+    lx, ly, h, nz, _ = _ground_mesh()
+    t, E, nu, rho = ground_entry(key)["layers"][i]
+    base = LAYER_BASES[(t, nu)]
+    e_b, rho_b = base["material"]
+    f_b = math.ceil(base["f_max"] * 100) / 100  # round up to 0.01 Hz for a stable file name
+    return naming.layer_id(naming.LayerSpec((lx, ly, t), (h, h, t / nz), e_b, nu, rho_b, f_b))
+
+
+def scale_params(wc):
+    i = int(wc.i) - 1
+    t, E, nu, rho = ground_entry(wc.ground)["layers"][i]
+    base = naming.parse_layer_id(base_layer_id(wc.ground, i))
+    depth = sum(l[0] for l in ground_entry(wc.ground)["layers"][:i])
+    return dict(E_ratio=E / base.youngs_modulus_pa, rho_ratio=rho / base.density_kg_m3, depth_m=depth,
+                name=f"layer_{i + 1}", f_max_hz=_layer_cut(i))
+
+
+def ground_layers(wc):
+    n = len(ground_entry(wc.ground)["layers"])
+    return [f"results/ground/{wc.ground}/layer{i + 1}.h5" for i in range(n)]
+
+
+def ground_materials(wc):
+    return [dict(name=f"layer_{i + 1}", thickness_m=t, youngs_modulus_pa=E, poisson_ratio=nu, density_kg_m3=rho)
+            for i, (t, E, nu, rho) in enumerate(ground_entry(wc.ground)["layers"])]
+
+
+def ground_beta(study, case):
+    return naming.fmt(GROUNDS[ground_of(study, case)]["beta"])
+
+
+def ground_file(study, case):
+    """The finished ground of a case: fixed, damped, absorbing boundary."""
+    return f"results/ground/{ground_of(study, case)}/absorbing_beta{ground_beta(study, case)}.h5"
+
+
+def receiver_points():
+    r = config["receivers"]
+    y = r["y_fraction"] * config["ground_mesh"]["size_y_m"]
+    return [[d, y] for d in r["distances_m"]]
+
+
+def track_footprint_half_width():
+    """Largest half width (m) of any configured track's bottom (subgrade or embankment)."""
+    widths = [1.0]
+    for layout in config["tracks"]["layouts"].values():
+        if isinstance(layout, dict) and "subgrade" in layout:
+            widths.append(layout["subgrade"]["bottom_width_m"] / 2)
+    for emb in (config["tracks"].get("embankments") or {}).values():
+        if isinstance(emb, dict) and "bottom_width_m" in emb:
+            widths.append(emb["bottom_width_m"] / 2)
+    return max(widths)

@@ -30,3 +30,16 @@ rule study_mesh_size:
     """Target: the mesh-size study of Sec. 4.6."""
     input:
         study_targets("mesh_size"),
+
+
+rule ground_reference:
+    """Target: the reference ground of Table 7-3, through the whole chain of Sec. 5.4."""
+    input:
+        ground_file("reference", "reference"),
+
+
+rule ground_youngs_modulus:
+    """Target: the four grounds of Table 7-13 (Sec. 7.4.1), by scaling the reference
+    layer analyses (no new eigen-analysis)."""
+    input:
+        study_targets("youngs_modulus"),

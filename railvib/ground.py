@@ -1,0 +1,339 @@
+"""The layered ground model by modal coupling (thesis Sec. 5.4, Figures 5-8 to 5-12).
+
+Geometry of the chain, on the modal sets of free-free layer blocks
+(:func:`railvib.soil.layer_modes`):
+
+1. :func:`place_layer` moves a layer block to its depth (z grows downwards from the
+   ground surface at z = 0) and names its groups after the layer.
+2. :func:`interface_constraints` pairs the bottom face of one layer with the top face
+   of the next: the normal (w) DOFs and the two extrapolated tangential DOFs at the
+   same points; optionally every ``stride``-th point only (Sec. 3.10: fewer
+   constraints than retained modes).
+3. :func:`fixing_constraints` selects the DOFs fixed by Sec. 5.4: every component
+   on the faces y = 0 and y = L_y, and the normal component on the symmetry plane
+   x = 0.
+4. :func:`boundary_dampers` gives Lysmer-type local dampers (Sec. 3.9-3.10) on the
+   bottom z = L_z and the far side x = L_x: ``c_n = rho V_P A`` normal to the face,
+   ``c_t = rho V_S A`` along it, A the tributary area of the face point.
+5. :func:`surface_points` picks the ground-surface DOFs nearest to given points
+   (receivers, track-ground interface).
+
+The modal operations themselves (couple, fix, damp, add_dampers) live in
+:mod:`railvib.modal`; this module only builds their matrices.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from railvib.modalset import ModalSet
+
+
+@dataclass(frozen=True)
+class LayerMaterial:
+    """A homogeneous soil layer.
+
+    Parameters
+    ----------
+    thickness_m : m
+    youngs_modulus_pa : Pa
+    poisson_ratio : -
+    density_kg_m3 : kg/m^3
+    """
+
+    thickness_m: float
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    density_kg_m3: float
+
+    @property
+    def s_wave_speed_m_s(self) -> float:
+        """V_S = sqrt(mu / rho) in m/s."""
+        return math.sqrt(self.youngs_modulus_pa / (2 * (1 + self.poisson_ratio) * self.density_kg_m3))
+
+    @property
+    def p_wave_speed_m_s(self) -> float:
+        """V_P = sqrt((lambda + 2 mu) / rho) in m/s."""
+        nu = self.poisson_ratio
+        return math.sqrt(self.youngs_modulus_pa * (1 - nu) / ((1 + nu) * (1 - 2 * nu) * self.density_kg_m3))
+
+
+def rayleigh_wave_speed(vs_m_s: float, nu: float) -> float:
+    """Rayleigh wave speed in m/s of a homogeneous half space (thesis Eq. 6).
+
+    Solves the Rayleigh equation ``(2 - k^2)^2 = 4 sqrt(1 - k^2) sqrt(1 - k^2 / a^2)``
+    for ``k = V_R / V_S`` in (0, 1), ``a = V_P / V_S``, by bisection.
+    """
+    a2 = 2 * (1 - nu) / (1 - 2 * nu)
+
+    def g(k):
+        k2 = k * k
+        return (2 - k2) ** 2 - 4 * math.sqrt(1 - k2) * math.sqrt(1 - k2 / a2)
+
+    lo, hi = 0.5, 0.9999999
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(lo) * g(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return vs_m_s * 0.5 * (lo + hi)
+
+
+def place_layer(ms: ModalSet, depth_m: float, name: str) -> ModalSet:
+    """The layer's modes with z shifted by ``depth_m`` and groups prefixed ``name:``.
+
+    Bare face names are kept too so that :func:`railvib.modal.couple` merges them.
+    """
+    coords = ms.coords.copy()
+    coords[:, 2] += depth_m
+    groups = dict(ms.groups)
+    groups.update({f"{name}:{k}": v for k, v in ms.groups.items() if ":" not in k})
+    attrs = dict(ms.attrs)
+    attrs["layer"] = dict(name=name, depth_m=float(depth_m))
+    return ms.replace(coords=coords, groups=groups, attrs=attrs)
+
+
+def _keys(coords: np.ndarray, comp: np.ndarray, tol: float) -> np.ndarray:
+    q = np.round(coords / tol).astype(np.int64)
+    return np.column_stack([q, comp.astype(np.int64)])
+
+
+def match_dofs(coords_a, comp_a, coords_b, comp_b, tol: float = 1e-6):
+    """Indices (ia, ib) of DOFs of a and b at the same point (within tol m) and component."""
+    ka = _keys(np.asarray(coords_a), np.asarray(comp_a), tol)
+    kb = _keys(np.asarray(coords_b), np.asarray(comp_b), tol)
+    index_b = {tuple(row): i for i, row in enumerate(kb)}
+    ia, ib = [], []
+    for i, row in enumerate(ka):
+        j = index_b.get(tuple(row))
+        if j is not None:
+            ia.append(i)
+            ib.append(j)
+    return np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+
+
+def interface_constraints(upper: ModalSet, lower: ModalSet, *, spacing_m: float | None = None):
+    """Selection matrices ``Ca``, ``Cb`` with ``Ca u_upper = Cb u_lower`` at the interface.
+
+    Pairs the DOFs of ``upper``'s group ``face_z1`` (bottom) and ``lower``'s
+    ``face_z0`` (top) at equal points and components (both blocks share the in-plane
+    grid). With ``spacing_m`` only the reduced point set of :func:`thin_points` is
+    constrained (thesis Sec. 3.10: fewer constraints than retained modes).
+
+    Returns
+    -------
+    Ca : csr (n_c, upper.ndof), Cb : csr (n_c, lower.ndof)
+    """
+    ia_face = upper.group("face_z1")
+    ib_face = lower.group("face_z0")
+    ia, ib = match_dofs(upper.coords[ia_face], upper.component[ia_face],
+                        lower.coords[ib_face], lower.component[ib_face])
+    if ia.size == 0:
+        raise ValueError("the layers share no interface points: their in-plane grids or depths differ")
+    ia, ib = ia_face[ia], ib_face[ib]
+    keep = thin_points(upper.coords[ia], upper.component[ia], (0, 1), spacing_m)
+    ia, ib = ia[keep], ib[keep]
+    n = ia.size
+    rows = np.arange(n)
+    ca = sp.csr_matrix((np.ones(n), (rows, ia)), shape=(n, upper.ndof))
+    cb = sp.csr_matrix((np.ones(n), (rows, ib)), shape=(n, lower.ndof))
+    return ca, cb
+
+
+def thin_points(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacing_m: float | None) -> np.ndarray:
+    """Indices of the points nearest to a lattice of the given spacing, per component.
+
+    The thesis' reduced set of constraint points (Sec. 3.10): on a face (in-face
+    ``axes``), for each displacement component, the DOF nearest to each node of a
+    regular lattice of spacing ``spacing_m`` spanning the face. ``None`` keeps all.
+    """
+    if spacing_m is None:
+        return np.arange(coords.shape[0])
+    keep = []
+    for c in np.unique(comp):
+        idx = np.flatnonzero(comp == c)
+        pts = coords[idx][:, axes]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
+        lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, len(axes))
+        d = np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
+        keep.append(idx[np.unique(np.argmin(d, axis=0))])
+    return np.sort(np.concatenate(keep))
+
+
+def fixing_constraints(ms: ModalSet, *, size_y_m: float, spacing_m: float | None = None,
+                       tol: float = 1e-6) -> sp.csr_matrix:
+    """Rows selecting the DOFs fixed in Sec. 5.4.
+
+    Every component on the faces y = 0 and y = ``size_y_m``, and the x component on
+    the symmetry plane x = 0; with ``spacing_m``, only the reduced point set of
+    :func:`thin_points` on each face (Sec. 3.10).
+    """
+    x, y = ms.coords[:, 0], ms.coords[:, 1]
+    parts = []
+    for mask, axes in (((np.abs(y) < tol), (0, 2)), ((np.abs(y - size_y_m) < tol), (0, 2)),
+                       (((np.abs(x) < tol) & (ms.component == 0)), (1, 2))):
+        idx = np.flatnonzero(mask)
+        parts.append(idx[thin_points(ms.coords[idx], ms.component[idx], axes, spacing_m)])
+    idx = np.unique(np.concatenate(parts))
+    return sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, ms.ndof))
+
+
+def tributary_area(coords: np.ndarray, axis: int, bounds: tuple, spacing: tuple) -> np.ndarray:
+    """Tributary area in m^2 of points on a face normal to ``axis``.
+
+    ``spacing`` holds the grid spacing of the two in-face directions (in axis order);
+    a point on a face edge (coordinate 0 or the extent) gets half the width in that
+    direction.
+    """
+    dirs = [a for a in range(3) if a != axis]
+    area = np.ones(coords.shape[0])
+    for d, h in zip(dirs, spacing):
+        w = np.full(coords.shape[0], h)
+        on_edge = (np.abs(coords[:, d] - bounds[d][0]) < 1e-6) | (np.abs(coords[:, d] - bounds[d][1]) < 1e-6)
+        w[on_edge] *= 0.5
+        area *= w
+    return area
+
+
+def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, size_x_m: float,
+                     size_y_m: float, spacing_xy_m: float, nz_cells: int, faces=("bottom", "far_side")):
+    """Lysmer-type local dampers (Sec. 3.9, 3.10) on the absorbing faces.
+
+    Parameters
+    ----------
+    ms : ModalSet
+        The coupled ground (groups ``<layer>:face_x1`` and, for the last layer,
+        ``<layer>:face_z1``).
+    layers : list of (name, LayerMaterial), top to bottom
+    size_x_m, size_y_m : plan extent in m
+    spacing_xy_m : in-plane grid spacing actually used, m
+    nz_cells : cells through each layer's thickness
+    faces : which of "bottom" (z = L_z) and "far_side" (x = L_x) to damp
+
+    Returns
+    -------
+    C : csr (n_d, ms.ndof)
+        Selection of the damped DOFs (each a damper to ground).
+    c : ndarray (n_d,)
+        Damper coefficients in N s/m: ``rho V_P A`` normal to the face, ``rho V_S A``
+        tangential.
+    """
+    depth = 0.0
+    tops = []
+    for name, mat in layers:
+        tops.append(depth)
+        depth += mat.thickness_m
+    total_depth = depth
+    idx_all, c_all = [], []
+    bounds = ((0.0, size_x_m), (0.0, size_y_m), (0.0, total_depth))
+    for (name, mat), top in zip(layers, tops):
+        hz = mat.thickness_m / nz_cells
+        rho, vp, vs = mat.density_kg_m3, mat.p_wave_speed_m_s, mat.s_wave_speed_m_s
+        if "far_side" in faces:
+            idx = ms.group(f"{name}:face_x1")
+            lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
+            area = tributary_area(ms.coords[idx], 0, lb, (spacing_xy_m, hz))
+            c = np.where(ms.component[idx] == 0, rho * vp, rho * vs) * area
+            idx_all.append(idx)
+            c_all.append(c)
+        if "bottom" in faces and name == layers[-1][0]:
+            idx = ms.group(f"{name}:face_z1")
+            area = tributary_area(ms.coords[idx], 2, bounds, (spacing_xy_m, spacing_xy_m))
+            c = np.where(ms.component[idx] == 2, rho * vp, rho * vs) * area
+            idx_all.append(idx)
+            c_all.append(c)
+    idx = np.concatenate(idx_all)
+    c = np.concatenate(c_all)
+    # an edge DOF on both faces (x = L_x, z = L_z) is damped once, by the larger area
+    uniq, first = np.unique(idx, return_index=True)
+    idx, c = idx[first], c[first]
+    return sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, ms.ndof)), c
+
+
+def surface_points(ms: ModalSet, points_xy_m: np.ndarray, components=(0, 1, 2), group: str = "face_z0",
+                   depth_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest surface DOF to each point for each component.
+
+    Returns
+    -------
+    dofs : ndarray (n_points, n_components) of int
+    distance_m : ndarray (n_points, n_components)
+        In-plane distance between the requested point and the DOF used.
+    """
+    pts = np.atleast_2d(np.asarray(points_xy_m, dtype=float))
+    idx = ms.group(group)
+    idx = idx[np.abs(ms.coords[idx, 2] - depth_m) < 1e-6]
+    out = np.empty((pts.shape[0], len(components)), dtype=np.int64)
+    dist = np.empty(out.shape)
+    for j, c in enumerate(components):
+        cand = idx[ms.component[idx] == c]
+        d = np.linalg.norm(ms.coords[cand, None, :2] - pts[None, :, :], axis=2)
+        k = np.argmin(d, axis=0)
+        out[:, j] = cand[k]
+        dist[:, j] = d[k, np.arange(pts.shape[0])]
+    return out, dist
+
+
+# --------------------------------------------------------------------- chain steps
+def scaled_layer(base: ModalSet, *, E_ratio: float, rho_ratio: float, depth_m: float, name: str,
+                 f_max_hz: float) -> ModalSet:
+    """Layer ``name`` from a base eigen-analysis: exact material scaling (Sec. 3.11),
+    truncation to the layer's cut-off, placement at its depth."""
+    from railvib import modal
+
+    scaled = modal.scale(base, E_ratio=E_ratio, rho_ratio=rho_ratio).below(f_max_hz)
+    return place_layer(scaled, depth_m, name)
+
+
+def couple_layers(layers: list[ModalSet], *, f_max_hz: float, f_max_intermediate_hz: float,
+                  constraint_spacing_m: float | None = None, progress=None) -> ModalSet:
+    """Couple layers top to bottom (Sec. 3.7); intermediate results keep modes up to
+    ``f_max_intermediate_hz``, the final one up to ``f_max_hz``."""
+    from railvib import modal
+
+    say = progress or (lambda s: None)
+    ground = layers[0]
+    ranks = []
+    for k, lower in enumerate(layers[1:], start=1):
+        ca, cb = interface_constraints(ground, lower, spacing_m=constraint_spacing_m)
+        last = k == len(layers) - 1
+        f_cut = f_max_hz if last else f_max_intermediate_hz
+        say(f"coupling layer {k + 1}: {ground.n_modes} + {lower.n_modes} modes, {ca.shape[0]} constraints, "
+            f"keeping modes <= {f_cut} Hz")
+        ground = modal.couple(ground, lower, ca, cb, f_cut, names=("upper", f"layer_{k + 1}"))
+        ranks.append(ground.attrs["health"].get("constraint_rank"))
+        say(f"  -> {ground.n_modes} modes, constraint rank {ranks[-1]}")
+    health = dict(ground.attrs.get("health", {}))
+    health["interface_ranks"] = ranks
+    return ground.replace(attrs={**ground.attrs, "health": health})
+
+
+def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m: float,
+                     nz_cells: int, receivers_xy_m, track_half_width_m: float):
+    """Add the Lysmer boundary dampers (Sec. 3.9) and record the receiver and
+    track-interface groups on the damped ground."""
+    from railvib import modal
+
+    layers = [(m["name"], LayerMaterial(m["thickness_m"], m["youngs_modulus_pa"], m["poisson_ratio"],
+                                        m["density_kg_m3"])) for m in materials]
+    cells_x = max(1, round(size_x_m / spacing_m))
+    c_sel, c = boundary_dampers(dms, layers, size_x_m=size_x_m, size_y_m=size_y_m,
+                                spacing_xy_m=size_x_m / cells_x, nz_cells=nz_cells)
+    out = modal.add_dampers(dms, c_sel, c)
+    recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")
+    top = out.group("face_z0")
+    top = top[np.abs(out.coords[top, 2]) < 1e-6]
+    under_track = top[out.coords[top, 0] <= track_half_width_m + 1e-9]
+    groups = dict(out.groups)
+    groups["receivers"] = recv.reshape(-1)          # (n_receivers x 3): x, y, z per receiver
+    groups["track_interface"] = under_track
+    health = dict(out.attrs.get("health", {}))
+    health.update(n_dampers=int(c.size), damper_total_n_s_m=float(c.sum()),
+                  receiver_offset_max_m=float(dist.max()))
+    return out.replace(groups=groups, attrs={**out.attrs, "health": health})

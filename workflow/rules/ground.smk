@@ -1,0 +1,105 @@
+# The ground chain of Sec. 5.4 (Figures 5-8 to 5-12): layer modes scaled to each
+# layer's material, layers coupled, boundaries fixed, Rayleigh damping, absorbing
+# dampers. A ground is keyed by its layers and mesh (common.smk: GROUNDS); beta
+# enters only from damp_ground on, so a damping study reruns only the last two steps.
+
+
+rule scale_layer:
+    """Sec. 3.11: layer i of a ground from the base eigen-analysis of its geometry and
+    Poisson's ratio, by exact material scaling (frequencies x sqrt(E_ratio/rho_ratio))."""
+    input:
+        lambda wc: layer_file(base_layer_id(wc.ground, int(wc.i) - 1)),
+    output:
+        "results/ground/{ground}/layer{i}.h5",
+    log:
+        "logs/scale_layer/{ground}_layer{i}.log",
+    params:
+        scaling=scale_params,
+        code=GROUND_CODE,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/scale_layer.py"
+
+
+rule couple_ground:
+    """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces."""
+    input:
+        ground_layers,
+    output:
+        "results/ground/{ground}/coupled.h5",
+    log:
+        "logs/couple_ground/{ground}.log",
+    params:
+        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
+        f_max_intermediate_hz=config["ground_mesh"]["f_max_hz"]["other_layers"],
+        constraint_spacing_m=config["ground_mesh"].get("constraint_spacing_m"),
+        code=GROUND_CODE,
+    threads: solver_threads()
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/couple_ground.py"
+
+
+rule fix_ground:
+    """Sec. 3.8, Figure 5-10: y = 0 and y = L_y fixed, u_x = 0 on the symmetry plane x = 0."""
+    input:
+        "results/ground/{ground}/coupled.h5",
+    output:
+        "results/ground/{ground}/fixed.h5",
+    log:
+        "logs/fix_ground/{ground}.log",
+    params:
+        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
+        size_y_m=config["ground_mesh"]["size_y_m"],
+        constraint_spacing_m=config["ground_mesh"].get("constraint_spacing_m"),
+        code=GROUND_CODE,
+    threads: solver_threads()
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/fix_ground.py"
+
+
+rule damp_ground:
+    """Sec. 3.5, Figure 5-11: Rayleigh damping C = alpha M + beta K."""
+    input:
+        "results/ground/{ground}/fixed.h5",
+    output:
+        "results/ground/{ground}/damped_beta{beta}.h5",
+    log:
+        "logs/damp_ground/{ground}_beta{beta}.log",
+    params:
+        beta_s=lambda wc: float(wc.beta),
+        alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha"],
+        code=GROUND_CODE,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/damp_ground.py"
+
+
+rule boundary_damp_ground:
+    """Sec. 3.9, Figure 5-12: local (Lysmer) dampers on z = L_z and x = L_x; the
+    receivers and the track-ground interface points are recorded as groups."""
+    input:
+        "results/ground/{ground}/damped_beta{beta}.h5",
+    output:
+        "results/ground/{ground}/absorbing_beta{beta}.h5",
+    log:
+        "logs/boundary_damp_ground/{ground}_beta{beta}.log",
+    params:
+        layers=ground_materials,
+        size_x_m=config["ground_mesh"]["size_x_m"],
+        size_y_m=config["ground_mesh"]["size_y_m"],
+        spacing_m=config["ground_mesh"]["spacing_m"],
+        nz_cells=config["ground_mesh"]["nz_cells_per_layer"],
+        receivers_xy_m=receiver_points(),
+        track_half_width_m=track_footprint_half_width(),
+        code=GROUND_CODE,
+    threads: solver_threads()
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/boundary_damp_ground.py"
