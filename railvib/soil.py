@@ -229,20 +229,54 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
                     groups=groups, mass_kg=mass_kept, attrs=dict(provenance=provenance, health=health))
 
 
-def _solve_class(job):
-    """Eigen-solve one symmetry class; returns its modes on the kept DOFs."""
-    i, parity, q, k, m, e_op, lam_max, solver = job
-    tc = time.perf_counter()
-    lines = []
+def class_band(q, k, m, lam_max, solver: dict | None = None, progress=None):
+    """Band modes of one symmetry class in the class coordinates.
+
+    Parameters
+    ----------
+    q : sparse (ndof, n_c)
+        Orthonormal class basis (:func:`railvib.fdgrid.symmetry_classes`).
+    k : csr (ndof, ndof), N/m; m : ndarray (ndof,), kg
+        Full-grid stiffness and lumped mass (:func:`railvib.fdgrid.system_matrices`).
+    lam_max : float
+        Upper end of the band, omega_max^2 in rad^2/s^2.
+    solver : dict, optional
+        As in :func:`layer_modes`.
+    progress : callable(str), optional
+
+    Returns
+    -------
+    kc : csr (n_c, n_c), N/m
+        ``Q^T K Q``.
+    mc : ndarray (n_c,), kg
+        Diagonal of ``Q^T M Q`` (diagonal: M is constant on each mirror orbit).
+    band : railvib.eigen.BandModes
+        Eigenpairs of ``mc^-1 kc`` (``left.T @ right = I``).
+    psi_c : ndarray (n_c, k)
+        Left vectors of the pencil (kc, mc): ``band.left / mc``, so that
+        ``psi_c^T mc right = I`` and ``psi_c^T kc right = diag(eigenvalues)``; the
+        full-grid left vectors are ``q @ psi_c``, the right ones ``q @ band.right``.
+    """
+    solver = solver or {}
     kc = (q.T @ k @ q).tocsr()
     mc = np.asarray((q.T @ sp.diags(m) @ q).diagonal()).ravel()
     a = (sp.diags(1.0 / mc) @ kc).tocsr()
     band = eigen.band_modes(a, lam_max, method=solver.get("method", "auto"),
                             dense_limit=int(solver.get("dense_limit", 3000)),
                             slice_modes=int(solver.get("slice_modes", 400)),
-                            progress=lambda line: lines.append(f"class {i + 1}: {line}"))
+                            progress=progress)
+    return kc, mc, band, band.left / mc[:, None]
+
+
+def _solve_class(job):
+    """Eigen-solve one symmetry class; returns its modes on the kept DOFs."""
+    i, parity, q, k, m, e_op, lam_max, solver = job
+    tc = time.perf_counter()
+    lines = []
+    _, _, band, psi_c = class_band(q, k, m, lam_max, solver,
+                                   progress=lambda line: lines.append(f"class {i + 1}: {line}"))
     phi = e_op @ (q @ band.right)
-    psi = e_op @ (q @ (band.left / mc[:, None]))
+    psi = e_op @ (q @ psi_c)
     health = dict(band.health, class_seconds=time.perf_counter() - tc)
     return i, parity, int(q.shape[1]), band.eigenvalues, phi, psi, health, lines
 

@@ -13,7 +13,7 @@ from railvib import naming  # noqa: E402
 
 # JSON Schema (workflow/schemas/config.schema.yaml) plus the cross-field checks it
 # cannot express; the error names the key path, the value and what is allowed.
-rvconfig.validate_config(config, REPO / "workflow/schemas/config.schema.yaml")
+rvconfig.validate_config(config, REPO.joinpath("workflow", "schemas", "config.schema.yaml"))
 
 
 wildcard_constraints:
