@@ -119,7 +119,7 @@ def _build_ground_registry():
             raise ValueError(f"studies.{study}.cases.{case}: layers with different rayleigh_beta_s {sorted(betas)} "
                              "need non-proportional damping, which the ground chain does not model")
         spec = dict(layers=layers, mesh=[lx, ly, h, nz], f_max=dict(f))
-        key = "g" + hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:10]
+        key = f"g{hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:10]}"
         entry = grounds.setdefault(key, dict(layers=layers, beta=betas.pop(), alpha=float(soil.get("rayleigh_alpha_1_s", 0.0)),
                                              cases=[]))
         entry["cases"].append((study, case))
