@@ -61,7 +61,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import h5io
-from railvib.modalset import ModalSet, read_common, write_common
+from railvib.modalset import ModalSet, check_dof_fields, read_common, write_common
 
 __all__ = [
     "DampedModalSet", "TruncationWarning", "SpectrumWarning", "scale", "couple", "fix",
@@ -591,19 +591,8 @@ class DampedModalSet:
         if js.shape[1] and (left is None) != (jl is None):
             raise ValueError("jordan_left_shapes must be given exactly when left_shapes is "
                              "(non-symmetric set with Jordan modes)")
-        coords = np.asarray(self.coords, dtype=float)
-        if coords.shape != (ndof, 3):
-            raise ValueError(f"coords must have shape ({ndof}, 3); got {coords.shape}")
-        comp = np.asarray(self.component, dtype=np.int8).reshape(-1)
-        if comp.size != ndof or (comp.size and (comp.min() < 0 or comp.max() > 2)):
-            raise ValueError(f"component must hold {ndof} values in {{0, 1, 2}}")
-        groups = _groups(self.groups)
-        for name, idx in groups.items():
-            if idx.size and (idx.min() < 0 or idx.max() >= ndof):
-                raise ValueError(f"group {name!r} indexes outside 0..{ndof - 1}")
-        mass = None if self.mass_kg is None else np.asarray(self.mass_kg, dtype=float).reshape(-1)
-        if mass is not None and mass.size != ndof:
-            raise ValueError(f"mass_kg must have {ndof} entries; got {mass.size}")
+        coords, comp, groups, mass = check_dof_fields(ndof, self.coords, self.component, self.groups,
+                                                      self.mass_kg)
         for name, value in (("eigenvalues", lam), ("shapes", shapes), ("left_shapes", left),
                             ("jordan_shapes", js), ("jordan_left_shapes", jl), ("jordan_sigma", sig),
                             ("coords", coords), ("component", comp), ("groups", groups),

@@ -77,24 +77,13 @@ class ModalSet:
         ndof, n = shapes.shape
         if n != freq.size:
             raise ValueError(f"shapes has {n} columns but freq_hz has {freq.size} entries")
-        coords = np.asarray(self.coords, dtype=float)
-        if coords.shape != (ndof, 3):
-            raise ValueError(f"coords must have shape ({ndof}, 3); got {coords.shape}")
-        comp = np.asarray(self.component, dtype=np.int8).reshape(-1)
-        if comp.size != ndof or (comp.size and (comp.min() < 0 or comp.max() > 2)):
-            raise ValueError(f"component must hold {ndof} values in {{0, 1, 2}}")
         left = self.left_shapes
         if left is not None:
             left = np.asarray(left)
             if left.shape != shapes.shape:
                 raise ValueError(f"left_shapes shape {left.shape} differs from shapes {shapes.shape}")
-        groups = _as_groups(self.groups)
-        for name, idx in groups.items():
-            if idx.size and (idx.min() < 0 or idx.max() >= ndof):
-                raise ValueError(f"group {name!r} indexes outside 0..{ndof - 1}")
-        mass = None if self.mass_kg is None else np.asarray(self.mass_kg, dtype=float).reshape(-1)
-        if mass is not None and mass.size != ndof:
-            raise ValueError(f"mass_kg must have {ndof} entries; got {mass.size}")
+        coords, comp, groups, mass = check_dof_fields(ndof, self.coords, self.component, self.groups,
+                                                      self.mass_kg)
         for name, value in (("freq_hz", freq), ("shapes", shapes), ("coords", coords),
                             ("component", comp), ("left_shapes", left), ("groups", groups),
                             ("mass_kg", mass), ("attrs", dict(self.attrs))):
@@ -176,6 +165,27 @@ class ModalSet:
             return cls(freq_hz=h5["freq_hz"][...], shapes=h5["shapes"][...],
                        left_shapes=h5["left_shapes"][...] if "left_shapes" in h5 else None,
                        **common)
+
+
+def check_dof_fields(ndof: int, coords, component, groups, mass_kg):
+    """Validated (coords, component, groups, mass_kg) of a modal set with ndof kept DOFs.
+
+    Shared by every modal-set kind; raises ValueError naming the offending field.
+    """
+    coords = np.asarray(coords, dtype=float)
+    if coords.shape != (ndof, 3):
+        raise ValueError(f"coords must have shape ({ndof}, 3); got {coords.shape}")
+    comp = np.asarray(component, dtype=np.int8).reshape(-1)
+    if comp.size != ndof or (comp.size and (comp.min() < 0 or comp.max() > 2)):
+        raise ValueError(f"component must hold {ndof} values in {{0, 1, 2}}")
+    groups = _as_groups(groups)
+    for name, idx in groups.items():
+        if idx.size and (idx.min() < 0 or idx.max() >= ndof):
+            raise ValueError(f"group {name!r} indexes outside 0..{ndof - 1}")
+    mass = None if mass_kg is None else np.asarray(mass_kg, dtype=float).reshape(-1)
+    if mass is not None and mass.size != ndof:
+        raise ValueError(f"mass_kg must have {ndof} entries; got {mass.size}")
+    return coords, comp, groups, mass
 
 
 def write_common(h5, ms) -> None:
