@@ -8,6 +8,7 @@ configfile: "config/config.yaml"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/layers.smk"
 include: "workflow/rules/ground.smk"
+include: "workflow/rules/track.smk"
 include: "workflow/rules/studies.smk"
 
 

@@ -115,6 +115,7 @@ ground_mesh:
   size_y_m: 20.15                 # along the track; thesis 50.05 m (= 77 x 0.65 m)
   spacing_m: 1.0                  # in-plane node spacing; thesis 0.65 m (Sec. 5.7)
   nz_cells_per_layer: 8           # cells through each layer's thickness (Sec. 4.6/5.7; >= 5 for the boundary stencils)
+  enrichment: true                # residual-flexibility enrichment of the layer modes at the constraint lattice (railvib.enrich); measured: fixing error 1.10 -> 6.9e-5
   constraint_spacing_m: 3.0       # Sec. 3.10 reduced constraint points for coupling and fixing; DEFAULT: ~1/3 of the constraints of every face point, fewer than the retained modes (measured: all points lock the coupled layers, 5 modes left)
   min_points_per_wavelength: 2.0  # validator: h <= V_S / (ppw f_max) for every layer at its cut-off
   f_max_hz:                       # mode cut-offs of the chain (thesis values: frequency_limits_hz)

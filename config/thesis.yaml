@@ -99,6 +99,7 @@ ground_mesh:
   size_y_m: 50.05                 # Sec. 5.3/5.4: 50.05 m = 77 sleepers x 0.65 m
   spacing_m: 0.65                 # Sec. 5.7: finite difference mesh size 0.65 m
   nz_cells_per_layer: 8           # Sec. 4.6/5.7: eight cells through each layer (>= 5 for the boundary stencils)
+  enrichment: true                # residual-flexibility enrichment of the layer modes at the constraint lattice (railvib.enrich); measured: fixing error 1.10 -> 6.9e-5
   constraint_spacing_m: 1.95       # Sec. 3.10 reduced constraint points for coupling and fixing; 3 cells of 0.65 m; the thesis does not print its reduced point set (Sec. 3.10)
   min_points_per_wavelength: 2.0  # validator: h <= V_S / (ppw f_max) for every layer at its cut-off
   f_max_hz:                       # mode cut-offs of the chain (= frequency_limits_hz)

@@ -176,10 +176,17 @@ def fixing_constraints(ms: ModalSet, *, size_y_m: float, spacing_m: float | None
     """
     x, y = ms.coords[:, 0], ms.coords[:, 1]
     parts = []
-    for mask, axes in (((np.abs(y) < tol), (0, 2)), ((np.abs(y - size_y_m) < tol), (0, 2)),
-                       (((np.abs(x) < tol) & (ms.component == 0)), (1, 2))):
-        idx = np.flatnonzero(mask)
-        parts.append(idx[thin_points(ms.coords[idx], ms.component[idx], axes, spacing_m)])
+    # lattices per layer block (groups "<layer>:face_*"), so that the points are those
+    # a single block's enrichment was built for (railvib.enrich.load_points)
+    layer_names = sorted({k.split(":")[-2] for k in ms.groups if k.count(":") >= 1 and k.endswith(":face_y0")})
+    blocks = [ms.group(f"{n}:face_y0").tolist() + ms.group(f"{n}:face_y1").tolist() + ms.group(f"{n}:face_x0").tolist()
+              for n in layer_names] or [np.arange(ms.ndof)]
+    for block in blocks:
+        block = np.unique(np.asarray(block, dtype=np.int64))
+        for mask, axes in (((np.abs(y[block]) < tol), (0, 2)), ((np.abs(y[block] - size_y_m) < tol), (0, 2)),
+                           (((np.abs(x[block]) < tol) & (ms.component[block] == 0)), (1, 2))):
+            idx = block[mask]
+            parts.append(idx[thin_points(ms.coords[idx], ms.component[idx], axes, spacing_m)])
     idx = np.unique(np.concatenate(parts))
     return sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, ms.ndof))
 
@@ -202,7 +209,7 @@ def tributary_area(coords: np.ndarray, axis: int, bounds: tuple, spacing: tuple)
 
 
 def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, size_x_m: float,
-                     size_y_m: float, spacing_xy_m: float, nz_cells: int, faces=("bottom", "far_side")):
+                     size_y_m: float, spacing_xy_m, nz_cells: int, faces=("bottom", "far_side")):
     """Lysmer-type local dampers (Sec. 3.9, 3.10) on the absorbing faces.
 
     Parameters
@@ -212,7 +219,10 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         ``<layer>:face_z1``).
     layers : list of (name, LayerMaterial), top to bottom
     size_x_m, size_y_m : plan extent in m
-    spacing_xy_m : in-plane grid spacing actually used, m
+    spacing_xy_m : float or (hx, hy)
+        In-plane grid spacings actually used, m (one float when hx = hy). The grid rounds
+        each plan direction separately (e.g. 25 / 0.65 -> 38 cells of 0.658 m but
+        50.05 / 0.65 -> 77 cells of 0.65 m), so hx and hy may differ.
     nz_cells : cells through each layer's thickness
     faces : which of "bottom" (z = L_z) and "far_side" (x = L_x) to damp
 
@@ -231,6 +241,7 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         depth += mat.thickness_m
     total_depth = depth
     idx_all, c_all = [], []
+    hx, hy = np.broadcast_to(np.asarray(spacing_xy_m, dtype=float), (2,))
     bounds = ((0.0, size_x_m), (0.0, size_y_m), (0.0, total_depth))
     for (name, mat), top in zip(layers, tops):
         hz = mat.thickness_m / nz_cells
@@ -238,13 +249,13 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         if "far_side" in faces:
             idx = ms.group(f"{name}:face_x1")
             lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
-            area = tributary_area(ms.coords[idx], 0, lb, (spacing_xy_m, hz))
+            area = tributary_area(ms.coords[idx], 0, lb, (hy, hz))
             c = np.where(ms.component[idx] == 0, rho * vp, rho * vs) * area
             idx_all.append(idx)
             c_all.append(c)
         if "bottom" in faces and name == layers[-1][0]:
             idx = ms.group(f"{name}:face_z1")
-            area = tributary_area(ms.coords[idx], 2, bounds, (spacing_xy_m, spacing_xy_m))
+            area = tributary_area(ms.coords[idx], 2, bounds, (hx, hy))
             c = np.where(ms.component[idx] == 2, rho * vp, rho * vs) * area
             idx_all.append(idx)
             c_all.append(c)
@@ -282,19 +293,24 @@ def surface_points(ms: ModalSet, points_xy_m: np.ndarray, components=(0, 1, 2), 
 
 # --------------------------------------------------------------------- chain steps
 def scaled_layer(base: ModalSet, *, E_ratio: float, rho_ratio: float, depth_m: float, name: str,
-                 f_max_hz: float) -> ModalSet:
+                 f_max_hz: float | None) -> ModalSet:
     """Layer ``name`` from a base eigen-analysis: exact material scaling (Sec. 3.11),
-    truncation to the layer's cut-off, placement at its depth."""
+    truncation to the layer's cut-off (``None``: keep every mode, as for an enriched
+    basis whose residual-flexibility Ritz pairs lie above the band), placement at its
+    depth."""
     from railvib import modal
 
-    scaled = modal.scale(base, E_ratio=E_ratio, rho_ratio=rho_ratio).below(f_max_hz)
+    scaled = modal.scale(base, E_ratio=E_ratio, rho_ratio=rho_ratio)
+    if f_max_hz is not None:
+        scaled = scaled.below(f_max_hz)
     return place_layer(scaled, depth_m, name)
 
 
-def couple_layers(layers: list[ModalSet], *, f_max_hz: float, f_max_intermediate_hz: float,
+def couple_layers(layers: list[ModalSet], *, f_max_hz: float | None, f_max_intermediate_hz: float | None,
                   constraint_spacing_m: float | None = None, progress=None) -> ModalSet:
     """Couple layers top to bottom (Sec. 3.7); intermediate results keep modes up to
-    ``f_max_intermediate_hz``, the final one up to ``f_max_hz``."""
+    ``f_max_intermediate_hz``, the final one up to ``f_max_hz`` (``None``: keep all,
+    for enriched bases that are cut only after fixing)."""
     from railvib import modal
 
     say = progress or (lambda s: None)
@@ -304,6 +320,8 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float, f_max_intermediate
         ca, cb = interface_constraints(ground, lower, spacing_m=constraint_spacing_m)
         last = k == len(layers) - 1
         f_cut = f_max_hz if last else f_max_intermediate_hz
+        if f_cut is None:  # keep every coupled mode
+            f_cut = 1.0 + 2 * max(float(ground.freq_hz.max()), float(lower.freq_hz.max()))
         say(f"coupling layer {k + 1}: {ground.n_modes} + {lower.n_modes} modes, {ca.shape[0]} constraints, "
             f"keeping modes <= {f_cut} Hz")
         ground = modal.couple(ground, lower, ca, cb, f_cut, names=("upper", f"layer_{k + 1}"))
@@ -323,8 +341,9 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     layers = [(m["name"], LayerMaterial(m["thickness_m"], m["youngs_modulus_pa"], m["poisson_ratio"],
                                         m["density_kg_m3"])) for m in materials]
     cells_x = max(1, round(size_x_m / spacing_m))
+    cells_y = max(1, round(size_y_m / spacing_m))
     c_sel, c = boundary_dampers(dms, layers, size_x_m=size_x_m, size_y_m=size_y_m,
-                                spacing_xy_m=size_x_m / cells_x, nz_cells=nz_cells)
+                                spacing_xy_m=(size_x_m / cells_x, size_y_m / cells_y), nz_cells=nz_cells)
     out = modal.add_dampers(dms, c_sel, c)
     recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")
     top = out.group("face_z0")

@@ -47,6 +47,9 @@ class LayerSpec:
     poisson_ratio: float
     density_kg_m3: float
     f_max_hz: float
+    constraint_spacing_m: float | None = None
+    """Lattice spacing (m) of the residual-flexibility enrichment (railvib.enrich);
+    None for plain band modes."""
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -56,7 +59,7 @@ class LayerSpec:
 
 
 _NUM = r"[0-9]+(?:\.[0-9]+)?"
-LAYER_ID_RE = (rf"L{_NUM}x{_NUM}x{_NUM}_h{_NUM}x{_NUM}x{_NUM}_E{_NUM}_nu{_NUM}_rho{_NUM}_f{_NUM}")
+LAYER_ID_RE = (rf"L{_NUM}x{_NUM}x{_NUM}_h{_NUM}x{_NUM}x{_NUM}_E{_NUM}_nu{_NUM}_rho{_NUM}_f{_NUM}(?:_c{_NUM})?")
 """Regular expression of a layer id (a Snakemake wildcard constraint)."""
 
 
@@ -64,15 +67,16 @@ def layer_id(spec: LayerSpec) -> str:
     """File stem of a layer analysis: ``L25x50.05x3_h0.65x0.65x0.375_E150000000_nu0.3_rho2000_f100``."""
     size = "x".join(fmt(v) for v in spec.size_m)
     spacing = "x".join(fmt(v) for v in spec.spacing_m)
+    enrich = "" if spec.constraint_spacing_m is None else f"_c{fmt(spec.constraint_spacing_m)}"
     return (f"L{size}_h{spacing}_E{fmt(spec.youngs_modulus_pa)}_nu{fmt(spec.poisson_ratio)}"
-            f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}")
+            f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}{enrich}")
 
 
 def parse_layer_id(text: str) -> LayerSpec:
     """Inverse of :func:`layer_id`; ValueError for text that is not a layer id."""
     m = re.fullmatch(rf"L({_NUM})x({_NUM})x({_NUM})_h({_NUM})x({_NUM})x({_NUM})_E({_NUM})_nu({_NUM})"
-                     rf"_rho({_NUM})_f({_NUM})", text)
+                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?", text)
     if not m:
         raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
-    v = [float(g) for g in m.groups()]
-    return LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9])
+    v = [None if g is None else float(g) for g in m.groups()]
+    return LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10])

@@ -33,3 +33,15 @@ def provenance(stage: str, section: dict, code: str | None = None, **extra) -> d
                                                                                        time.gmtime()))
     out.update(extra)
     return out
+
+
+def with_provenance(obj, stage: str, section: dict, code: str | None = None, **extra):
+    """A copy of a modal set whose provenance gains a ``workflow`` record.
+
+    The library's own provenance keys (operation, inputs, config hashes of the
+    computation) are kept; the workflow's record (the rule's config section and its
+    hash, the package version, the code hash) sits beside them under ``workflow``.
+    """
+    prov = dict(obj.attrs.get("provenance", {}))
+    prov["workflow"] = provenance(stage, section, code, **extra)
+    return obj.replace(attrs={**obj.attrs, "provenance": prov})

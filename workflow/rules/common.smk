@@ -19,6 +19,7 @@ rvconfig.validate_config(config, REPO.joinpath("workflow", "schemas", "config.sc
 wildcard_constraints:
     layer=naming.LAYER_ID_RE,
     ground=r"g[0-9a-f]{10}",
+    track=r"t[0-9a-f]{10}",
     beta=r"[0-9]+(\.[0-9]+)?",
     i=r"[1-9][0-9]*",
 
@@ -37,7 +38,6 @@ def code_hash(*modules):
     return digest.hexdigest()[:16]
 
 
-LAYER_CODE = code_hash("stencils", "fdgrid", "eigen", "soil", "modalset", "h5io")
 
 
 def solver_options():
@@ -83,6 +83,11 @@ def study_targets(study):
 
 # ------------------------------------------------------------------ ground chain (Sec. 5.4)
 GROUND_CODE = code_hash("ground", "modal", "modalset", "h5io")
+LAYER_CODE = code_hash("stencils", "fdgrid", "eigen", "soil", "enrich", "modalset", "h5io")
+
+
+def enrichment_on():
+    return bool(config["ground_mesh"].get("enrichment", True)) and config["ground_mesh"].get("constraint_spacing_m")
 
 
 def _ground_mesh():
@@ -157,7 +162,8 @@ def base_layer_id(key, i):
     base = LAYER_BASES[(t, nu)]
     e_b, rho_b = base["material"]
     f_b = math.ceil(base["f_max"] * 100) / 100  # round up to 0.01 Hz for a stable file name
-    return naming.layer_id(naming.LayerSpec((lx, ly, t), (h, h, t / nz), e_b, nu, rho_b, f_b))
+    enrich = config["ground_mesh"].get("constraint_spacing_m") if config["ground_mesh"].get("enrichment", True) else None
+    return naming.layer_id(naming.LayerSpec((lx, ly, t), (h, h, t / nz), e_b, nu, rho_b, f_b, enrich))
 
 
 def scale_params(wc):
@@ -165,8 +171,11 @@ def scale_params(wc):
     t, E, nu, rho = ground_entry(wc.ground)["layers"][i]
     base = naming.parse_layer_id(base_layer_id(wc.ground, i))
     depth = sum(l[0] for l in ground_entry(wc.ground)["layers"][:i])
+    # with enrichment every Ritz pair is kept (the residual-flexibility vectors lie
+    # above the band); the band is cut only after fixing
+    f_cut = None if base.constraint_spacing_m is not None else _layer_cut(i)
     return dict(E_ratio=E / base.youngs_modulus_pa, rho_ratio=rho / base.density_kg_m3, depth_m=depth,
-                name=f"layer_{i + 1}", f_max_hz=_layer_cut(i))
+                name=f"layer_{i + 1}", f_max_hz=f_cut)
 
 
 def ground_layers(wc):
@@ -204,3 +213,56 @@ def track_footprint_half_width():
         if isinstance(emb, dict) and "bottom_width_m" in emb:
             widths.append(emb["bottom_width_m"] / 2)
     return max(widths)
+
+
+# ------------------------------------------------------------------ track (Sec. 5.3)
+TRACK_CODE = code_hash("track/__init__", "track/assemble", "track/beam", "track/mesh", "track/modes",
+                       "track/solids", "track/spec", "track/spectrum", "track/fromconfig", "modalset", "h5io")
+TRACK_DAMP_CODE = code_hash("track/damping", "modal")
+
+
+def _build_track_registry():
+    """Every track of every study case, keyed by the config data that define its FE model.
+
+    A ground-only study maps every case to the same track key, so the track is
+    computed once; a track study (profile, pad, spacing, substructure, embankment,
+    USP, UBM) gets one key per case. The stage resolves the FE description with
+    railvib.track.fromconfig.track_from_case at run time (no heavy import here).
+    """
+    import json
+
+    tracks = {}
+    for study, case in rvconfig.study_cases(config):
+        cc = rvconfig.case_config(config, study, case)
+        layout = cc["case"]["track"]
+        inputs = dict(case=dict(track=layout), ground_mesh=dict(size_y_m=config["ground_mesh"]["size_y_m"]),
+                      track_mesh=dict(config["track_mesh"]), receivers=dict(config["receivers"]),
+                      boundaries=dict(track=config["boundaries"]["track"]))
+        key = f"t{hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()[:10]}"
+        entry = tracks.setdefault(key, dict(inputs=inputs, f_max_hz=config["track_mesh"]["f_max_hz"],
+                                            beta_s=float(layout.get("rayleigh_beta_s", 0.0)),
+                                            alpha_1_s=float(layout.get("rayleigh_alpha_1_s", 0.0)), cases=[]))
+        entry["cases"].append((study, case))
+    return tracks
+
+
+TRACKS = _build_track_registry()
+
+
+def track_entry(key):
+    try:
+        return TRACKS[key]
+    except KeyError:
+        raise ValueError(f"unknown track {key!r}; the config defines {sorted(TRACKS)}") from None
+
+
+def track_of(study, case):
+    for key, entry in TRACKS.items():
+        if (study, case) in entry["cases"]:
+            return key
+    raise ValueError(f"no track for study {study!r} case {case!r}")
+
+
+def track_file(study, case):
+    key = track_of(study, case)
+    return f"results/track/{key}/damped_beta{naming.fmt(TRACKS[key]['beta_s'])}.h5"

@@ -31,8 +31,8 @@ rule couple_ground:
     log:
         "logs/couple_ground/{ground}.log",
     params:
-        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
-        f_max_intermediate_hz=config["ground_mesh"]["f_max_hz"]["other_layers"],
+        f_max_hz=None if enrichment_on() else config["ground_mesh"]["f_max_hz"]["ground_coupling"],
+        f_max_intermediate_hz=None if enrichment_on() else config["ground_mesh"]["f_max_hz"]["other_layers"],
         constraint_spacing_m=config["ground_mesh"].get("constraint_spacing_m"),
         code=GROUND_CODE,
     threads: solver_threads()

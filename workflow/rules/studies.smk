@@ -43,3 +43,9 @@ rule ground_youngs_modulus:
     layer analyses (no new eigen-analysis)."""
     input:
         study_targets("youngs_modulus"),
+
+
+rule track_reference:
+    """Target: the reference track of Tables 7-1 and 7-2, damped (Sec. 5.3)."""
+    input:
+        track_file("reference", "reference"),

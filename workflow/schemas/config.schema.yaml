@@ -373,6 +373,7 @@ properties:
       size_y_m: {type: number, exclusiveMinimum: 0, description: "extent along the track in m (thesis 50.05)"}
       spacing_m: {type: number, exclusiveMinimum: 0, description: "in-plane node spacing in m (thesis 0.65)"}
       nz_cells_per_layer: {$ref: "#/$defs/cell_count"}
+      enrichment: {type: boolean, description: "enrich the layer modes with residual-flexibility vectors at the constraint lattice (railvib.enrich); the coupled ground then keeps every mode until fixing"}
       constraint_spacing_m: {type: [number, "null"], exclusiveMinimum: 0, description: "spacing in m of the reduced set of constraint points for coupling and fixing (Sec. 3.10); null = every face point"}
       min_points_per_wavelength:
         type: number

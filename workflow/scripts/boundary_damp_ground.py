@@ -3,7 +3,7 @@ from threadpoolctl import threadpool_limits
 
 from railvib.ground import absorbing_ground
 from railvib.modal import DampedModalSet
-from railvib.stage import provenance, setup_logging
+from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
@@ -11,7 +11,5 @@ p = {k: v for k, v in dict(sm.params).items() if k != "code"}
 with threadpool_limits(limits=sm.threads):
     ground = absorbing_ground(DampedModalSet.load(sm.input[0]), p.pop("layers"), **{
         k: p[k] for k in ("size_x_m", "size_y_m", "spacing_m", "nz_cells", "receivers_xy_m", "track_half_width_m")})
-attrs = {**ground.attrs, "provenance": {**ground.attrs.get("provenance", {}),
-                                        **provenance("boundary_damp_ground", dict(sm.params), sm.params.code)}}
-ground.replace(attrs=attrs).save(sm.output[0])
+with_provenance(ground, "boundary_damp_ground", dict(sm.params), sm.params.code).save(sm.output[0])
 log.info("absorbing ground: %d modes, %s dampers", ground.n_modes, ground.attrs["health"].get("n_dampers"))

@@ -3,7 +3,7 @@ from threadpoolctl import threadpool_limits
 
 from railvib.ground import couple_layers
 from railvib.modalset import ModalSet
-from railvib.stage import provenance, setup_logging
+from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
@@ -13,7 +13,5 @@ with threadpool_limits(limits=sm.threads):
                            f_max_intermediate_hz=p["f_max_intermediate_hz"],
                            constraint_spacing_m=p["constraint_spacing_m"], progress=log.info)
 section = {k: v for k, v in p.items() if k != "code"}
-attrs = {**ground.attrs, "provenance": {**ground.attrs["provenance"],
-                                        **provenance("couple_ground", section, p["code"], inputs=list(sm.input))}}
-ground.replace(attrs=attrs).save(sm.output[0])
+with_provenance(ground, "couple_ground", section, p["code"], inputs=list(sm.input)).save(sm.output[0])
 log.info("coupled ground: %d modes on %d DOFs", ground.n_modes, ground.ndof)

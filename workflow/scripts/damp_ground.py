@@ -1,13 +1,11 @@
 """Rule damp_ground: Rayleigh damping of the fixed ground modes (thesis Sec. 3.5)."""
 from railvib import modal
 from railvib.modalset import ModalSet
-from railvib.stage import provenance, setup_logging
+from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 damped = modal.damp(ModalSet.load(sm.input[0]), beta=sm.params.beta_s, alpha=sm.params.alpha_1_s)
 section = dict(beta_s=sm.params.beta_s, alpha_1_s=sm.params.alpha_1_s)
-attrs = {**damped.attrs, "provenance": {**damped.attrs.get("provenance", {}),
-                                        **provenance("damp_ground", section, sm.params.code)}}
-damped.replace(attrs=attrs).save(sm.output[0])
+with_provenance(damped, "damp_ground", section, sm.params.code).save(sm.output[0])
 log.info("damped ground: %d modes, beta %g s", damped.n_modes, sm.params.beta_s)

@@ -1,15 +1,18 @@
 """Rule layer_eigen: free-free modes of one soil layer block (thesis Ch. 4)."""
+from railvib.enrich import enriched_layer_modes
 from railvib.soil import layer_modes
-from railvib.stage import provenance, setup_logging
+from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 spec = sm.params.spec
 solver = dict(sm.params.solver, workers=sm.threads)  # symmetry classes in parallel
-modes = layer_modes(spec["size_m"], spec["spacing_m"], spec["youngs_modulus_pa"], spec["poisson_ratio"],
-                    spec["density_kg_m3"], spec["f_max_hz"], solver=solver, progress=log.info)
-attrs = dict(modes.attrs)
-attrs["provenance"] = {**attrs["provenance"],
-                       **provenance("layer_eigen", dict(spec=spec, solver=sm.params.solver), sm.params.code)}
-modes.replace(attrs=attrs).save(sm.output[0])
+args = (spec["size_m"], spec["spacing_m"], spec["youngs_modulus_pa"], spec["poisson_ratio"],
+        spec["density_kg_m3"], spec["f_max_hz"])
+if spec["constraint_spacing_m"] is None:
+    modes = layer_modes(*args, solver=solver, progress=log.info)
+else:  # band modes plus residual-flexibility vectors at the constraint lattice
+    modes = enriched_layer_modes(*args, constraint_spacing_m=spec["constraint_spacing_m"], solver=solver,
+                                 progress=log.info)
+with_provenance(modes, "layer_eigen", dict(spec=spec, solver=sm.params.solver), sm.params.code).save(sm.output[0])
 log.info("wrote %s: %d modes on %d kept DOFs", sm.output[0], modes.n_modes, modes.ndof)

@@ -1,14 +1,12 @@
 """Rule scale_layer: layer modes by exact material scaling (thesis Sec. 3.11)."""
 from railvib.ground import scaled_layer
 from railvib.modalset import ModalSet
-from railvib.stage import provenance, setup_logging
+from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 p = sm.params.scaling
 layer = scaled_layer(ModalSet.load(sm.input[0]), **p)
-attrs = {**layer.attrs, "provenance": {**layer.attrs.get("provenance", {}),
-                                       **provenance("scale_layer", p, sm.params.code, base=sm.input[0])}}
-layer.replace(attrs=attrs).save(sm.output[0])
+with_provenance(layer, "scale_layer", p, sm.params.code, base=sm.input[0]).save(sm.output[0])
 log.info("%s: E x %.4g, rho x %.4g, %d modes <= %g Hz", p["name"], p["E_ratio"], p["rho_ratio"],
          layer.n_modes, p["f_max_hz"])

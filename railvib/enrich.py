@@ -1,0 +1,462 @@
+"""Free-free layer modes enriched with residual-flexibility (attachment) vectors.
+
+Why
+---
+The ground chain couples free-free layer blocks and then fixes faces with
+:func:`railvib.modal.fix` (null space of ``C Phi``). Free-interface modes truncated at
+``f_max`` represent a field that vanishes on a face only with large high-frequency
+content, so fixing (and, less dramatically, coupling) converges very poorly in the
+number of retained modes. Classic component-mode synthesis cures this with residual
+flexibility (MacNeal 1971, Rubin 1975, Craig & Chang 1976): the static response to
+unit loads at the constraint points, less what the retained modes already carry.
+
+What
+----
+:func:`enriched_layer_modes` computes the band modes exactly as
+:func:`railvib.soil.layer_modes` (same symmetry classes, same solver, bit-identical
+eigenpairs) and adds, per symmetry class:
+
+1. Loads ``F = E_sel^T`` (full DOFs x n_f): ``E_sel`` are the rows of the face
+   operator (:func:`railvib.soil.face_operator`) of the kept DOFs nearest to a
+   lattice of spacing ``constraint_spacing_m`` on each of the six faces, all three
+   components (:func:`load_points`: the rule of :func:`railvib.ground.thin_points`
+   applied both per face group and per face plane, ties included, so that it
+   contains the points :func:`railvib.ground.interface_constraints` and
+   :func:`railvib.ground.fixing_constraints` pick on a single block). Matching
+   matters: with the per-face selection alone, 21 of the 138 fixing points of the
+   test block were missed and the fixed modes were 4 % off instead of 7e-5. A load at an extrapolated (virtual) face DOF is
+   thereby spread over the grid DOFs its extrapolation reads, consistently with the
+   virtual work of the stored left shapes ``E Psi``.
+2. Residual vectors, right and left, with a shift ``s``::
+
+       R   = (K - s M)^-1 F   - Phi (Lambda - s)^-1 Psi^T F
+       R_l = (K - s M)^-T F   - Psi (Lambda - s)^-1 Phi^T F
+
+   i.e. the contributions of the modes *outside* the band to the shifted flexibility
+   (``(K - s M)^-1 = sum_r phi_r psi_r^T / (lambda_r - s)``). They satisfy
+   ``Psi^T M R = 0`` and ``R_l^T M Phi = 0`` exactly (re-imposed once numerically).
+3. Petrov-Galerkin Ritz on ``V = [Phi, R]``, ``W = [Psi, R_l]`` (``R`` and ``R_l``
+   M-orthonormalised by an SVD among themselves, numerically dependent columns
+   dropped). Because of the oblique orthogonality (and ``Psi^T K = Lambda Psi^T M``),
+   ``W^T K V`` and ``W^T M V`` are block diagonal: the band block is exactly
+   ``(Lambda, I)``, so the band modes are kept unchanged, and only the enrichment
+   block ``(R_l^T K R, R_l^T M R)`` is solved (see :func:`_ritz_pairs`). The
+   off-diagonal blocks are computed and reported
+   (``health["band_enrichment_coupling_rel"]``: round-off).
+
+Complex Ritz pairs
+------------------
+The full W-AFDA spectrum is real, but its projection on the residual subspace is not
+normal and a sizeable part of its Ritz values come in complex pairs ``a +- i b`` with
+``|b| / |lambda|`` up to ~1e-2 (small block of the tests: 54 of 694, max 0.8 %).
+Dropping them loses part of the enrichment subspace, and that costs accuracy
+(fixing test: 1.7 % instead of 7e-5). By default (``complex_pairs="realify"``) the
+pair's real invariant subspace is kept as two modes at ``omega^2 = a``: the modal
+stiffness loses its skew part ``b`` (reported as ``enrichment_max_rel_imag``); the
+measured effect on the fixed and coupled modes is below 1e-4.
+
+Shift
+-----
+``K`` is singular (six rigid-body modes), so the classic ``s = 0`` residual
+flexibility needs inertia relief. A small negative shift avoids that: ``K - s M`` is
+non-singular, and the deflated residual ``sum_{r out} phi_r psi_r^T / (lambda_r - s)``
+differs from the static one only by ``O(|s| / lambda_r) <= |s| / omega_max^2``. The
+default ``shift_hz = -0.1 f_max`` (``s = -0.01 omega_max^2``) keeps that below 1 % while
+the rigid-mode terms ``1/(0 - s)`` removed by the deflation are only ~100x the first
+elastic ones (little cancellation). Measured on the fixing test (max error of the
+lowest 10 fixed modes against the directly constrained FD block): shift -0.5 Hz
+6.2e-5, -0.1 f_max 6.9e-5, -30 Hz 3.5e-4, +f_max/2 (band mid) 6.7e-4. A shift inside
+the band is accepted but is no better here, and its deflation cancels large terms.
+
+Cost: one sparse LU (SuperLU) of ``K_c - s M_c`` per class, 2 r_c solves (r_c the
+rank of the class-projected loads), and a dense eigenproblem of size r_c.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+import warnings
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from railvib import fdgrid, soil
+from railvib.ground import thin_points
+from railvib.modalset import ModalSet
+
+log = logging.getLogger(__name__)
+
+__all__ = ["enriched_layer_modes", "load_points", "EnrichmentWarning", "RANK_RTOL", "IMAG_RTOL"]
+
+#: Columns whose singular value is below RANK_RTOL * the largest are numerically dependent.
+RANK_RTOL = 1e-10
+#: An enrichment Ritz value with |Im| <= IMAG_RTOL * |lambda| counts as real.
+IMAG_RTOL = 1e-8
+#: Default shift as a fraction of f_max: shift_hz = -DEFAULT_SHIFT_FRACTION * f_max.
+DEFAULT_SHIFT_FRACTION = 0.1
+
+
+class EnrichmentWarning(RuntimeWarning):
+    """Complex or negative enrichment Ritz values were dropped, or ranks disagreed."""
+
+
+def _nearest_with_ties(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacing_m: float,
+                       tol_m: float = 1e-9) -> np.ndarray:
+    """:func:`railvib.ground.thin_points`, plus every DOF tied with the nearest one.
+
+    Same lattice (per component, spanning the points' extent along ``axes``); where
+    several DOFs are equally near a lattice node (within ``tol_m``), all are returned,
+    so the result contains ``thin_points``' choice whatever its tie-breaking order.
+    """
+    keep = [np.asarray(thin_points(coords, comp, axes, spacing_m))]
+    for c in np.unique(comp):
+        idx = np.flatnonzero(comp == c)
+        pts = coords[idx][:, axes]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
+        lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, len(axes))
+        d = np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
+        near = d <= d.min(axis=0)[None, :] + tol_m
+        keep.append(idx[np.flatnonzero(near.any(axis=1))])
+    return np.unique(np.concatenate(keep))
+
+
+def load_points(face: np.ndarray, coords: np.ndarray, comp: np.ndarray, spacing_m: float,
+                tol_m: float = 1e-6) -> np.ndarray:
+    """Enrichment load DOFs: kept face DOFs nearest to a lattice of spacing ``spacing_m``.
+
+    For each of the six faces, all three components, the union of two selections
+    with the lattice rule of :func:`railvib.ground.thin_points` (ties included):
+
+    * over the face's own DOFs (group ``face_*``: the rule of
+      :func:`railvib.ground.interface_constraints`), and
+    * over every kept DOF lying in the face's plane, edges of the neighbouring faces
+      included (the rule of :func:`railvib.ground.fixing_constraints`).
+
+    So the constraint points the ground chain selects on a single block with the same
+    spacing are load points.
+
+    Parameters
+    ----------
+    face : ndarray (n_kept,) of int
+        Face index of each kept DOF (into :data:`railvib.soil.FACE_NAMES`).
+    coords : ndarray (n_kept, 3), m
+    comp : ndarray (n_kept,)
+        Component 0, 1, 2 of each kept DOF.
+    spacing_m : float
+        Lattice spacing in m.
+    tol_m : float
+        Distance in m within which a DOF lies in a face plane.
+
+    Returns
+    -------
+    ndarray (n_f,) of int
+        Sorted indices into the kept DOFs.
+    """
+    coords = np.asarray(coords, dtype=float)
+    lo, hi = coords.min(axis=0), coords.max(axis=0)
+    out = []
+    for j in range(len(soil.FACE_NAMES)):
+        normal, side = divmod(j, 2)
+        axes = tuple(a for a in range(3) if a != normal)
+        plane = lo[normal] if side == 0 else hi[normal]
+        for idx in (np.flatnonzero(face == j), np.flatnonzero(np.abs(coords[:, normal] - plane) < tol_m)):
+            if idx.size:
+                out.append(idx[_nearest_with_ties(coords[idx], comp[idx], axes, spacing_m)])
+    return np.unique(np.concatenate(out))
+
+
+def _column_basis(z: np.ndarray, w: np.ndarray | None, rtol: float, rank: int | None = None):
+    """Orthonormal (in the ``w``-weighted norm) basis of the columns of z.
+
+    Returns ``B`` (n, r) with ``B^T diag(w) B = I`` and the singular values (relative).
+    """
+    sw = np.ones(z.shape[0]) if w is None else np.sqrt(w)
+    if z.shape[1] == 0:
+        return np.zeros((z.shape[0], 0)), np.zeros(0)
+    u, s, _ = sla.svd(sw[:, None] * z, full_matrices=False, check_finite=False)
+    if s[0] == 0:
+        return np.zeros((z.shape[0], 0)), s
+    r = int(np.count_nonzero(s > rtol * s[0])) if rank is None else rank
+    return u[:, :r] / sw[:, None], s / s[0]
+
+
+def _real_vectors(vecs: np.ndarray) -> np.ndarray:
+    """Rotate each (complex) eigenvector of a real eigenvalue to a real vector."""
+    v = np.array(vecs, dtype=complex, copy=True)
+    for j in range(v.shape[1]):
+        i = np.argmax(np.abs(v[:, j]))
+        if v[i, j] != 0:
+            v[:, j] *= abs(v[i, j]) / v[i, j]
+    return v.real.copy()
+
+
+def _ritz_pairs(kr, mr, complex_pairs: str, label: str):
+    """Real Ritz pairs of the small pencil (kr, mr).
+
+    Real LAPACK ``dgeev`` of ``mr^-1 kr`` (real eigenvalues come out exactly real,
+    complex ones in exact conjugate pairs), real basis ``X`` (real eigenvectors; Re and
+    Im parts for a pair ``a +- i b``), left vectors ``Y^T = X^-1 mr^-1`` so that
+    ``Y^T mr X = I`` exactly, even inside degenerate clusters (as in
+    :func:`railvib.modal.fix`). ``Y^T kr X`` is diagonal except for ``[[a, b], [-b, a]]``
+    blocks of the complex pairs.
+
+    ``complex_pairs="realify"`` (default) keeps the whole subspace: each complex pair's
+    skew part ``b`` is discarded and the pair becomes two modes at ``omega^2 = a``.
+    ``"drop"`` keeps only the real pairs (and loses part of the enrichment subspace).
+    Non-positive values are dropped in both cases (with a warning).
+
+    Returns ``lam (k,), X (r, k), Y (r, k), health``.
+    """
+    r = kr.shape[0]
+    lu = sla.lu_factor(mr, check_finite=False)
+    g = sla.lu_solve(lu, kr, check_finite=False)
+    lam, v = sla.eig(g, check_finite=False)
+    fin = np.isfinite(lam)
+    rel_im = np.where(fin, np.abs(lam.imag) / np.maximum(np.abs(lam), 1e-300), np.inf)
+    real = rel_im <= IMAG_RTOL
+    xr = np.empty((r, r))
+    lam_re = lam.real.copy()
+    j = 0
+    while j < r:                       # dgeev: a conjugate pair is consecutive, +Im first
+        if lam.imag[j] == 0.0:
+            xr[:, j] = v[:, j].real
+            j += 1
+        else:   # Re and Im parts span the pair's real invariant subspace
+            xr[:, j], xr[:, j + 1] = v[:, j].real, v[:, j].imag
+            lam_re[j + 1] = lam_re[j]
+            real[j + 1] = real[j]     # a pair with |Im| <= IMAG_RTOL |lam| counts as real
+            j += 2
+    if complex_pairs == "drop":
+        keep = real & (lam_re > 0)
+        # left vectors of the kept real eigenvalues: their rows of X^-1 mr^-1
+        x = xr[:, keep]
+        y = sla.lu_solve(lu, np.linalg.inv(xr)[keep].T, trans=1, check_finite=False)
+    else:
+        keep = lam_re > 0
+        z = np.linalg.inv(xr)
+        y_all = sla.lu_solve(lu, z.T, trans=1, check_finite=False)     # Y^T mr X = I
+        x, y = xr[:, keep], y_all[:, keep]
+    n_cplx = int(np.count_nonzero(~real & fin))
+    n_neg = int(np.count_nonzero(lam_re <= 0))
+    lam_k = lam_re[keep]
+    order = np.argsort(lam_k, kind="stable")
+    lam_k, x, y = lam_k[order], x[:, order], y[:, order]
+    if n_neg or (n_cplx and complex_pairs == "drop"):
+        warnings.warn(f"{label}: dropped {n_neg} non-positive"
+                      + (f" and {n_cplx} complex" if complex_pairs == "drop" else "")
+                      + f" enrichment Ritz values (max |Im|/|lam| {rel_im[fin].max(initial=0):.2e})",
+                      EnrichmentWarning, stacklevel=4)
+    return lam_k, x, y, dict(n_complex=n_cplx, n_nonpositive_dropped=n_neg,
+                             complex_pairs=complex_pairs,
+                             max_rel_imag=float(rel_im[fin].max(initial=0.0)),
+                             cond_ritz_vectors=float(np.linalg.cond(xr)) if r else 1.0)
+
+
+def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pairs):
+    """Residual vectors and enrichment Ritz pairs of one class (class coordinates).
+
+    Returns a dict with eigenvalues ``lam`` (k,), right ``x`` (n_c, k), left ``y``
+    (n_c, k) (``y^T diag(mc) x = I``) and health figures.
+    """
+    t0 = time.perf_counter()
+    g = np.asarray((q.T @ f_full).todense()) if sp.issparse(f_full) else q.T @ f_full
+    basis, _ = _column_basis(g, None, RANK_RTOL)          # independent class loads (n_c, r0)
+    h = dict(loads_projected=int(basis.shape[1]))
+    if basis.shape[1] == 0:
+        return dict(lam=np.zeros(0), x=np.zeros((q.shape[1], 0)), y=np.zeros((q.shape[1], 0)),
+                    health=dict(h, n_enrichment=0, seconds=time.perf_counter() - t0))
+    lam_b, xb = band.eigenvalues, band.right
+    a = sp.csc_matrix(kc - shift * sp.diags(mc))
+    lu = spla.splu(a, permc_spec="COLAMD")
+    zr = lu.solve(basis)
+    zl = lu.solve(basis, trans="T")
+    inv = 1.0 / (lam_b - shift)
+    zr -= xb @ (inv[:, None] * (psi_c.T @ basis))
+    zl -= psi_c @ (inv[:, None] * (xb.T @ basis))
+    # re-impose the oblique orthogonality Psi^T M R = 0, R_l^T M Phi = 0 (one pass)
+    zr -= xb @ (psi_c.T @ (mc[:, None] * zr))
+    zl -= psi_c @ (xb.T @ (mc[:, None] * zl))
+    vr, sr = _column_basis(zr, mc, RANK_RTOL)
+    vl, sl = _column_basis(zl, mc, RANK_RTOL)
+    r = min(vr.shape[1], vl.shape[1])
+    if vr.shape[1] != vl.shape[1]:
+        warnings.warn(f"{label}: right residual rank {vr.shape[1]} != left rank {vl.shape[1]}; "
+                      f"using {r}", EnrichmentWarning, stacklevel=3)
+    vr, vl = vr[:, :r], vl[:, :r]
+    h.update(rank_right=int(sr.size and np.count_nonzero(sr > RANK_RTOL)),
+             rank_left=int(sl.size and np.count_nonzero(sl > RANK_RTOL)), rank_used=int(r))
+    kr = vl.T @ (kc @ vr)
+    mr = vl.T @ (mc[:, None] * vr)
+    lam_k, xr, yl, h_ritz = _ritz_pairs(kr, mr, complex_pairs, label)
+    h.update(h_ritz)
+    x, y = vr @ xr, vl @ yl                               # class coordinates
+    k_n = lam_k.size
+    biorth = float(np.abs(y.T @ (mc[:, None] * x) - np.eye(k_n)).max()) if k_n else 0.0
+    stiff = (float(np.abs(y.T @ (kc @ x) - np.diag(lam_k)).max() / lam_k.max()) if k_n else 0.0)
+    # band <-> enrichment blocks of W^T K V and W^T M V (mass-normalised, relative)
+    scale = float(max(lam_k.max(initial=0.0), lam_b.max(initial=0.0), 1.0))
+    cpl_k = max(float(np.abs(psi_c.T @ (kc @ x)).max(initial=0.0)),
+                float(np.abs(y.T @ (kc @ xb)).max(initial=0.0))) / scale if k_n and lam_b.size else 0.0
+    cpl_m = max(float(np.abs(psi_c.T @ (mc[:, None] * x)).max(initial=0.0)),
+                float(np.abs(y.T @ (mc[:, None] * xb)).max(initial=0.0))) if k_n and lam_b.size else 0.0
+    h.update(n_enrichment=int(k_n),
+             biorth_error=biorth,
+             stiffness_offdiag_rel=stiff, coupling_k_rel=cpl_k, coupling_m=cpl_m,
+             min_freq_hz=float(np.sqrt(lam_k.min()) / (2 * math.pi)) if k_n else None,
+             max_freq_hz=float(np.sqrt(lam_k.max()) / (2 * math.pi)) if k_n else None,
+             lu_fill=int(lu.L.nnz + lu.U.nnz), seconds=time.perf_counter() - t0)
+    say(f"{label}: {basis.shape[1]} class loads, rank {r}, {k_n} enrichment Ritz pairs "
+        f"({h['min_freq_hz'] or 0:.1f}-{h['max_freq_hz'] or 0:.1f} Hz), {h['seconds']:.1f} s")
+    return dict(lam=lam_k, x=x, y=y, health=h)
+
+
+def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing_m: float,
+                         solver: dict | None = None, shift_hz: float | None = None,
+                         complex_pairs: str = "realify", progress=None) -> ModalSet:
+    """Free-free layer modes <= f_max plus residual-flexibility Ritz pairs.
+
+    Parameters
+    ----------
+    size, spacing, E, nu, rho, f_max, solver
+        As in :func:`railvib.soil.layer_modes`: block size (lx, ly, lz) in m, requested
+        cell sizes (hx, hy, hz) in m, Young's modulus in Pa, Poisson's ratio, density in
+        kg/m^3, band top in Hz, solver options. The symmetry split is always used;
+        ``solver["workers"]`` is accepted but the classes are solved in sequence.
+    constraint_spacing_m : float
+        Lattice spacing in m of the enrichment load points on each face (use the
+        ``constraint_spacing_m`` of the coupling / fixing that follows).
+    shift_hz : float, optional
+        Signed shift: ``s = sign(shift_hz) (2 pi shift_hz)^2`` in rad^2/s^2. Default
+        ``-0.1 f_max`` (see the module docstring). Must not coincide with a band
+        eigenvalue.
+    progress : callable(str), optional
+        Receives progress lines; defaults to logging.
+
+    Returns
+    -------
+    ModalSet
+        On the kept face DOFs exactly as :func:`railvib.soil.layer_modes` (same
+        coords, component, groups, mass_kg). Modes ascending: the band modes
+        (identical to ``layer_modes``) and the enrichment Ritz pairs (all real,
+        positive ones; typically above ``f_max``: do not truncate them with
+        ``below(f_max)`` before coupling or fixing). Right and left shapes satisfy
+        ``left^T M right = I`` over the full grid. ``attrs["health"]`` adds
+        ``n_band``, ``n_enrichment``, ``n_load_points``, ``shift_rad2_s2``,
+        ``enrichment_max_rel_imag``, ``enrichment_biorth_error``,
+        ``band_enrichment_coupling_rel``, ``enrichment_classes`` and timings;
+        ``attrs["enrichment"]["mode_index"]`` lists the enrichment modes.
+
+    Raises
+    ------
+    ValueError
+        For bad material, f_max, spacing, shift or solver options.
+    """
+    soil._check_material(E, nu, rho, f_max)
+    try:
+        cs = float(constraint_spacing_m)
+    except (TypeError, ValueError):
+        raise ValueError(f"constraint_spacing_m must be a positive length in m; got {constraint_spacing_m!r}") \
+            from None
+    if not (math.isfinite(cs) and cs > 0):
+        raise ValueError(f"constraint_spacing_m must be a positive length in m; got {constraint_spacing_m!r}")
+    if complex_pairs not in ("realify", "drop"):
+        raise ValueError(f"complex_pairs must be 'realify' or 'drop'; got {complex_pairs!r}")
+    solver = dict(solver or {})
+    unknown = set(solver) - soil.SOLVER_OPTIONS
+    if unknown:
+        raise ValueError(f"unknown solver option(s) {sorted(unknown)}; allowed: {sorted(soil.SOLVER_OPTIONS)}")
+    if shift_hz is None:
+        shift_hz = -DEFAULT_SHIFT_FRACTION * float(f_max)
+    shift_hz = float(shift_hz)
+    if not math.isfinite(shift_hz):
+        raise ValueError(f"shift_hz must be finite (Hz); got {shift_hz}")
+    shift = math.copysign((2 * math.pi * shift_hz) ** 2, shift_hz)
+    say = progress or log.info
+    t_start = time.perf_counter()
+    grid = fdgrid.Grid.from_size(size, spacing)
+    k, m = fdgrid.system_matrices(grid, E, nu, rho)
+    e_op, kept_xyz, kept_comp, virtual, face = soil.face_operator(grid)
+    lam_max = (2 * math.pi * f_max) ** 2
+    sel = load_points(face, kept_xyz, kept_comp, cs)
+    f_full = e_op[sel].T.tocsc()                            # (ndof, n_f)
+    classes = fdgrid.symmetry_classes(grid)
+    say(f"enriched layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, modes to {f_max} Hz, "
+        f"{sel.size} load points at {cs} m, shift {shift:.4g} rad^2/s^2")
+    lams, phis, psis, is_enr = [], [], [], []
+    band_info, enr_info = [], []
+    max_imag_band, biorth_band = 0.0, 0.0
+    t_band = t_enr = 0.0
+    for i, (parity, q) in enumerate(classes):
+        tc = time.perf_counter()
+        kc, mc, band, psi_c = soil.class_band(q, k, m, lam_max, solver,
+                                              progress=lambda line, i=i: say(f"class {i + 1}: {line}"))
+        t_band += time.perf_counter() - tc
+        near = np.abs(band.eigenvalues - shift)
+        if near.size and near.min() < 1e-6 * lam_max:
+            raise ValueError(f"shift_hz = {shift_hz} Hz coincides with a band eigenvalue "
+                             f"(class {i + 1}); choose another shift")
+        max_imag_band = max(max_imag_band, band.health["max_rel_imag"])
+        biorth_band = max(biorth_band, band.health["biorth_error"])
+        band_info.append(dict(parity=list(parity), n=int(q.shape[1]), modes=int(band.eigenvalues.size),
+                              method=band.health["method"]))
+        te = time.perf_counter()
+        enr = _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, f"class {i + 1}/{len(classes)}",
+                            complex_pairs)
+        t_enr += time.perf_counter() - te
+        enr_info.append(dict(parity=list(parity), **enr["health"]))
+        lams += [band.eigenvalues, enr["lam"]]
+        phis += [e_op @ (q @ band.right), e_op @ (q @ enr["x"])]
+        psis += [e_op @ (q @ psi_c), e_op @ (q @ enr["y"])]
+        is_enr += [np.zeros(band.eigenvalues.size, bool), np.ones(enr["lam"].size, bool)]
+    lam = np.concatenate(lams)
+    enr_mask = np.concatenate(is_enr)
+    order = np.argsort(lam, kind="stable")
+    lam, enr_mask = lam[order], enr_mask[order]
+    shapes = np.hstack(phis)[:, order]
+    left = np.hstack(psis)[:, order]
+    rigid = (np.abs(lam) < soil.RIGID_TOL * lam_max) & ~enr_mask
+    freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    freq_hz[rigid] = 0.0
+    n_band, n_enr = int((~enr_mask).sum()), int(enr_mask.sum())
+    vs = math.sqrt(E / (2 * (1 + nu) * rho))
+    seconds = time.perf_counter() - t_start
+
+    def worst(key):
+        vals = [c[key] for c in enr_info if c.get(key) is not None]
+        return float(max(vals)) if vals else 0.0
+
+    health = dict(
+        ndof=grid.ndof, cells=list(grid.cells), spacing_used_m=list(grid.spacing), size_m=list(grid.size),
+        modes_kept=int(lam.size), n_band=n_band, n_enrichment=n_enr, n_load_points=int(sel.size),
+        rigid_modes=int(rigid.sum()), kept_dofs=int(e_op.shape[0]), asymmetry=fdgrid.asymmetry(k, m),
+        max_rel_imag=max_imag_band, biorth_error=max(biorth_band, worst("biorth_error")),
+        band_biorth_error=biorth_band, enrichment_biorth_error=worst("biorth_error"),
+        enrichment_max_rel_imag=worst("max_rel_imag"),
+        enrichment_n_complex=int(sum(c.get("n_complex", 0) for c in enr_info)),
+        band_enrichment_coupling_rel=max(worst("coupling_k_rel"), worst("coupling_m")),
+        enrichment_min_freq_hz=float(freq_hz[enr_mask].min()) if n_enr else None,
+        shift_hz=shift_hz, shift_rad2_s2=shift,
+        min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
+        total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=band_info, enrichment_classes=enr_info,
+        band_seconds=round(t_band, 3), enrichment_seconds=round(t_enr, 3), seconds=round(seconds, 3))
+    mass_kept = soil._kept_mass(e_op, m, virtual)
+    groups = {name: np.flatnonzero(face == j) for j, name in enumerate(soil.FACE_NAMES)}
+    groups["virtual"] = np.flatnonzero(virtual)
+    provenance = dict(stage="layer_eigen", scheme="W-AFDA (Kristek et al. 2002), 4th order staggered",
+                      size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
+                      youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
+                      f_max_hz=float(f_max), solver=solver, symmetry=True,
+                      enrichment=dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
+                                      constraint_spacing_m=cs, shift_hz=shift_hz,
+                                      loads="face-operator rows at the lattice points of each face"))
+    say(f"done: {n_band} band + {n_enr} enrichment modes (lowest enrichment "
+        f"{health['enrichment_min_freq_hz'] or 0:.1f} Hz), enrichment {t_enr:.1f} s, total {seconds:.1f} s")
+    attrs = dict(provenance=provenance, health=health,
+                 enrichment=dict(mode_index=np.flatnonzero(enr_mask).tolist()))
+    return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
+                    groups=groups, mass_kg=mass_kept, attrs=attrs)

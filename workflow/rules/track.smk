@@ -1,0 +1,44 @@
+# The finite-element track of Sec. 5.3 (the thesis' ANSYS model) and its damping.
+# A track is keyed by the config data that define it (common.smk: TRACKS), so a
+# ground-only study never reruns these rules.
+
+
+rule track_modes:
+    """Undamped FE track modes up to track_mesh.f_max_hz: rail beam, rail pads,
+    sleepers and trapezoidal ballast, subballast and subgrade (and USP/UBM/embankment
+    when the case has them), fixed at y = 0 and y = L_y, symmetric about x = 0."""
+    output:
+        "results/track/{track}/modes.h5",
+    log:
+        "logs/track_modes/{track}.log",
+    params:
+        inputs=lambda wc: track_entry(wc.track)["inputs"],
+        f_max_hz=lambda wc: track_entry(wc.track)["f_max_hz"],
+        code=TRACK_CODE,
+    threads: solver_threads()
+    resources:
+        mem_mb=12000,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/track_modes.py"
+
+
+rule damp_track:
+    """Rayleigh damping of the track modes and the rail-pad dampers added by modal
+    coupling (Sec. 5.3)."""
+    input:
+        "results/track/{track}/modes.h5",
+    output:
+        "results/track/{track}/damped_beta{beta}.h5",
+    log:
+        "logs/damp_track/{track}_beta{beta}.log",
+    params:
+        inputs=lambda wc: track_entry(wc.track)["inputs"],
+        beta_s=lambda wc: float(wc.beta),
+        alpha_1_s=lambda wc: track_entry(wc.track)["alpha_1_s"],
+        code=TRACK_DAMP_CODE,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/damp_track.py"
