@@ -25,6 +25,7 @@ The modal operations themselves (couple, fix, damp, add_dampers) live in
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -320,11 +321,15 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float | None, f_max_inter
         ca, cb = interface_constraints(ground, lower, spacing_m=constraint_spacing_m)
         last = k == len(layers) - 1
         f_cut = f_max_hz if last else f_max_intermediate_hz
-        if f_cut is None:  # keep every coupled mode
+        keep_all = f_cut is None
+        if keep_all:  # keep every coupled mode (enriched bases are cut only after fixing)
             f_cut = 1.0 + 2 * max(float(ground.freq_hz.max()), float(lower.freq_hz.max()))
         say(f"coupling layer {k + 1}: {ground.n_modes} + {lower.n_modes} modes, {ca.shape[0]} constraints, "
             f"keeping modes <= {f_cut} Hz")
-        ground = modal.couple(ground, lower, ca, cb, f_cut, names=("upper", f"layer_{k + 1}"))
+        with warnings.catch_warnings():
+            if keep_all:  # no truncation happens, so the band warning does not apply
+                warnings.simplefilter("ignore", modal.TruncationWarning)
+            ground = modal.couple(ground, lower, ca, cb, f_cut, names=("upper", f"layer_{k + 1}"))
         ranks.append(ground.attrs["health"].get("constraint_rank"))
         say(f"  -> {ground.n_modes} modes, constraint rank {ranks[-1]}")
     health = dict(ground.attrs.get("health", {}))
