@@ -70,34 +70,37 @@ def _biorthonormalise(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
 def _realify(lam: np.ndarray, vecs: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, float]:
     """Real eigenvalues and real vectors spanning the same invariant subspaces.
 
-    A real eigenvalue's vector may come back with an arbitrary complex phase: it is
-    rotated out. A conjugate pair with a round-off imaginary part (the rigid-body
-    cluster at 0) is replaced by the real and imaginary parts of one of its vectors,
-    which span the pair's real invariant subspace. The largest |Im lam| / scale is
-    returned so that the caller can report it.
+    Eigenvalues are grouped into clusters that agree to ``1e-10 scale`` (a repeated
+    eigenvalue, a conjugate pair with a round-off imaginary part such as the rigid
+    cluster at 0). For a cluster of size k the real and imaginary parts of its k
+    vectors span its real invariant subspace; the k leading left singular vectors of
+    ``[Re V, Im V]`` are returned as its real basis. (A complex vector of a repeated
+    real eigenvalue is a complex combination of real eigenvectors, so rotating out
+    one phase is not enough.) The largest |Im lam| / scale is returned for reporting.
     """
     max_imag = float(np.abs(lam.imag).max() / scale) if lam.size else 0.0
-    v = np.array(vecs, dtype=complex, copy=True)
+    v = np.asarray(vecs, dtype=complex)
     out = np.empty(v.shape)
-    done = np.zeros(lam.size, bool)
-    tol = 1e-13 * scale
-    for j in range(lam.size):
-        if done[j]:
-            continue
-        if abs(lam[j].imag) <= tol or not np.iscomplexobj(vecs):
-            col = v[:, j]
+    if lam.size == 0:
+        return lam.real.copy(), out, max_imag
+    order = np.argsort(lam.real, kind="stable")
+    tol = 1e-10 * scale
+    start = 0
+    while start < order.size:
+        stop = start + 1
+        while stop < order.size and abs(lam[order[stop]] - lam[order[start]]) <= tol + abs(lam[order[start]].imag) * 2:
+            stop += 1
+        idx = order[start:stop]
+        block = v[:, idx]
+        if idx.size == 1 and abs(lam[idx[0]].imag) <= tol:
+            col = block[:, 0]
             i = np.argmax(np.abs(col))
             col = col * (abs(col[i]) / col[i]) if col[i] != 0 else col
-            out[:, j] = col.real
-            done[j] = True
-            continue
-        cand = [i for i in range(lam.size) if not done[i] and i != j
-                and abs(lam[i] - np.conj(lam[j])) <= 1e-8 * scale + 4 * abs(lam[j].imag) * 1e-6]
-        if not cand:
-            raise RuntimeError(f"eigenvalue {lam[j]} has no conjugate partner in the band")
-        p = min(cand, key=lambda i: abs(lam[i] - np.conj(lam[j])))
-        out[:, j], out[:, p] = v[:, j].real, v[:, j].imag
-        done[[j, p]] = True
+            out[:, idx[0]] = col.real
+        else:
+            basis = np.linalg.svd(np.hstack([block.real, block.imag]), full_matrices=False)[0][:, : idx.size]
+            out[:, idx] = basis
+        start = stop
     return lam.real.copy(), out, max_imag
 
 
