@@ -1,0 +1,87 @@
+"""Undamped modes of the half track as a :class:`railvib.modalset.ModalSet`."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from railvib import h5io
+from railvib.modalset import ModalSet
+from railvib.track.assemble import assemble_track
+from railvib.track.spectrum import band_modes
+from railvib.track.spec import TrackSpec, sleeper_layout
+
+
+def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int = 500,
+                slice_modes: int = 150, backend: str = "auto") -> ModalSet:
+    """Undamped modes of the track up to ``f_max`` (Hz) on the kept DOFs.
+
+    Parameters
+    ----------
+    track : dict or TrackSpec
+        The track config section (see :data:`railvib.track.DEFAULT_TRACK`).
+    f_max : float
+        Highest natural frequency kept (Hz).
+    shift_hz : float
+        The solver's lower bound is ``-(2 pi shift_hz)^2`` (slightly negative).
+    dense_limit, slice_modes : int
+        Passed to :func:`railvib.track.spectrum.band_modes`.
+    backend : str
+        Sparse factorisation: "pardiso" (pypardiso, the ``fast`` extra), "superlu",
+        or "auto" (pardiso when installed).
+
+    Returns
+    -------
+    ModalSet
+        ``shapes`` mass-normalised over the full model, on the kept DOFs
+        (groups "rail", "interface", "pad_sleeper", USP/UBM ends, "receivers");
+        ``coords`` with z downwards from the ground surface (track at z < 0);
+        ``mass_kg`` the lumped mass of each kept DOF; ``attrs["provenance"]``
+        the completed config and its hash, ``attrs["health"]`` DOF counts,
+        modes kept, M-orthonormality error, residual and timings.
+    """
+    try:
+        f_max = float(f_max)
+    except (TypeError, ValueError):
+        raise ValueError(f"f_max = {f_max!r} is not a number") from None
+    if not (f_max > 0 and math.isfinite(f_max)):
+        raise ValueError(f"f_max = {f_max!r} must be a positive frequency in Hz")
+    spec = TrackSpec.from_config(track)
+    t0 = time.perf_counter()
+    K, M, dofs = assemble_track(spec)
+    t_asm = time.perf_counter() - t0
+    tk = dofs.T[dofs.kept].tocsr()
+    res = band_modes(K, M, (2 * np.pi * f_max) ** 2, lam_shift=-(2 * np.pi * shift_hz) ** 2,
+                     project=lambda q: tk @ q, dense_limit=dense_limit, slice_modes=slice_modes,
+                     backend=backend)
+    freq = np.sqrt(np.maximum(res.eigenvalues, 0.0)) / (2 * np.pi)
+    cfg = spec.to_config()
+    n_sl, end_bay = sleeper_layout(spec.length_m, spec.sleeper_spacing_m, spec.sleeper_length_m)
+    layers = {"sleeper_layout": {"count": n_sl, "end_bay_m": end_bay}}
+    if spec.under_sleeper_pad is not None:
+        layers["under_sleeper_pad_bedding_modulus_n_m3"] = (
+            spec.under_sleeper_pad.stiffness_n_m / (spec.sleeper_width_m * spec.sleeper_length_m))
+    if spec.under_ballast_mat is not None:
+        layers["under_ballast_mat_bedding_modulus_n_m3"] = spec.under_ballast_mat.stiffness_n_m / (
+            spec.layers[0].bottom_width_m * spec.under_ballast_mat.reference_length_m)
+    health = {**dofs.summary, **{f"eig_{k}": v for k, v in res.health.items()},
+              "modes_kept": int(freq.size), "f_max_hz": f_max,
+              "m_orthonormality_error": res.health.get("orth_error"),
+              "assembly_seconds": t_asm, "total_seconds": time.perf_counter() - t0,
+              "lowest_freq_hz": float(freq[0]) if freq.size else None}
+    attrs = {"provenance": {"stage": "track_modes", "track": cfg, "config_hash": h5io.config_hash(cfg),
+                            "f_max_hz": f_max},
+             "health": health,
+             "model": {"rail_beam": spec.rail_beam, "rail_dofs": "w (down), theta (bending) per node",
+                       "pads": "vertical springs, pad stiffness split equally over rail nodes on a sleeper",
+                       "solids": "skfem ElementHex1, 2x2x2 Gauss, consistent mass",
+                       "sleeper_support": "resting on the top layer, no crib ballast",
+                       "z": "downwards from the ground surface; track at z < 0",
+                       **layers,
+                       "groups_note": ("rail and interface include the clamped end nodes (zero rows) and "
+                                       "u_x at x = 0 (zero rows); interface ordered (y, x, component)")}}
+    return ModalSet(freq_hz=freq, shapes=res.vectors, coords=dofs.coords[dofs.kept],
+                    component=np.minimum(dofs.component[dofs.kept], 2), groups=dofs.groups,
+                    mass_kg=dofs.mass_kg, attrs=attrs)
