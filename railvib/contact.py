@@ -45,6 +45,8 @@ shortcut ``(4/3) E* sqrt(sqrt(R_w R_r))`` gives 0.910e11, 0.4 % lower.
 from __future__ import annotations
 
 import numpy as np
+
+from railvib._checks import positive
 from scipy import optimize, special
 
 __all__ = [
@@ -55,14 +57,7 @@ __all__ = [
 ]
 
 
-def _positive(value, name: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number; got {value!r}") from None
-    if not np.isfinite(x) or x <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
-    return x
+_positive = positive  # shared check (railvib._checks)
 
 
 def _ellipse_ratio(e: float) -> float:

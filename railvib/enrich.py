@@ -85,7 +85,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from railvib import fdgrid, soil
-from railvib.ground import thin_points
+from railvib.ground import lattice_distances, thin_points
 from railvib.modalset import ModalSet
 
 log = logging.getLogger(__name__)
@@ -115,11 +115,7 @@ def _nearest_with_ties(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacin
     keep = [np.asarray(thin_points(coords, comp, axes, spacing_m))]
     for c in np.unique(comp):
         idx = np.flatnonzero(comp == c)
-        pts = coords[idx][:, axes]
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
-        lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, len(axes))
-        d = np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
+        d = lattice_distances(coords[idx][:, axes], spacing_m)
         near = d <= d.min(axis=0)[None, :] + tol_m
         keep.append(idx[np.flatnonzero(near.any(axis=1))])
     return np.unique(np.concatenate(keep))

@@ -158,13 +158,18 @@ def thin_points(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacing_m: fl
     keep = []
     for c in np.unique(comp):
         idx = np.flatnonzero(comp == c)
-        pts = coords[idx][:, axes]
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
-        lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, len(axes))
-        d = np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
+        d = lattice_distances(coords[idx][:, axes], spacing_m)
         keep.append(idx[np.unique(np.argmin(d, axis=0))])
     return np.sort(np.concatenate(keep))
+
+
+def lattice_distances(pts: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Distances (n_pts, n_nodes) in m from points to the nodes of a regular lattice
+    of about ``spacing_m`` spanning their bounding box (the thesis' reduced point set)."""
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
+    lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, pts.shape[1])
+    return np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
 
 
 def fixing_constraints(ms: ModalSet, *, size_y_m: float, spacing_m: float | None = None,

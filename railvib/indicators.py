@@ -49,6 +49,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from railvib._checks import positive
 from scipy import signal
 
 __all__ = [
@@ -95,14 +97,7 @@ def _as_signal(v, name: str = "v", min_samples: int = 1) -> np.ndarray:
     return arr
 
 
-def _check_positive(value, name: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number; got {value!r}") from None
-    if not np.isfinite(x) or x <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
-    return x
+_check_positive = positive  # shared check (railvib._checks)
 
 
 # ---------------------------------------------------------------- PPV
