@@ -133,7 +133,7 @@ def _slice(a: sp.csr_matrix, sigma: float, k: int, transpose: bool, solve):
     n = a.shape[0]
     op = spla.LinearOperator((n, n), matvec=lambda b: solve(b, "T" if transpose else "N"), dtype=float)
     mat = a.T if transpose else a
-    lam, vec = spla.eigs(mat, k=k, sigma=sigma, OPinv=op, which="LM", tol=1e-12, ncv=min(n - 1, 2 * k + 20))
+    lam, vec = spla.eigs(mat, k=k, sigma=sigma, OPinv=op, which="LM", tol=1e-10, ncv=min(n - 1, 2 * k + 20))
     return lam, vec
 
 
@@ -174,6 +174,8 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, progr
         hi = sigma + radius
         if sigma - radius > covered and np.isfinite(covered):
             # gap between slices: move the shift back and redo
+            if progress:
+                progress(f"slice {n_slices}: shift {sigma:.6g} leaves a gap above {covered:.6g}; moved back")
             sigma = covered + 0.5 * radius
             continue
         take_r = np.flatnonzero((lr.real > lo) & (lr.real <= hi))
@@ -195,7 +197,15 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, progr
             progress(f"slice {n_slices}: shift {sigma:.6g} rad^2/s^2 ({backend}), accepted {lam_r.size}, "
                      f"certified up to f = {np.sqrt(max(hi, 0)) / (2 * np.pi):.2f} Hz, "
                      f"{time.perf_counter() - ts:.1f} s")
-        sigma = hi + 0.9 * radius
+        # Place the next shift from the eigenvalue density just measured: k eigenvalues
+        # at that density span 2 r_next. (The first slice's disc reaches below 0,
+        # where there are none, so its own radius overestimates the next one.) The
+        # 0.6 margin allows for the density growing with frequency; a gap would cost a
+        # discarded slice.
+        width = hi - (max(lo, sigma - radius) if np.isfinite(lo) else max(sigma - radius, lam_r.min()))
+        density = max(lam_r.size, 1) / max(width, 1e-300)
+        r_next = min(radius, k / (2 * density))
+        sigma = hi + 0.6 * r_next
     lam = np.concatenate(lams)
     x = np.hstack(rights)
     y = np.hstack(lefts)
