@@ -9,10 +9,12 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/layers.smk"
 include: "workflow/rules/ground.smk"
 include: "workflow/rules/track.smk"
+include: "workflow/rules/response.smk"
 include: "workflow/rules/studies.smk"
 
 
 rule all:
     input:
         study_targets("mesh_size"),
+        study_targets("youngs_modulus"),
     default_target: True

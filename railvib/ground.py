@@ -312,33 +312,82 @@ def scaled_layer(base: ModalSet, *, E_ratio: float, rho_ratio: float, depth_m: f
     return place_layer(scaled, depth_m, name)
 
 
-def couple_layers(layers: list[ModalSet], *, f_max_hz: float | None, f_max_intermediate_hz: float | None,
-                  constraint_spacing_m: float | None = None, progress=None) -> ModalSet:
-    """Couple layers top to bottom (Sec. 3.7); intermediate results keep modes up to
-    ``f_max_intermediate_hz``, the final one up to ``f_max_hz`` (``None``: keep all,
-    for enriched bases that are cut only after fixing)."""
+def _layer_names(layers: list[ModalSet]) -> list[str]:
+    return [ms.attrs.get("layer", {}).get("name", f"layer_{i + 1}") for i, ms in enumerate(layers)]
+
+
+def interface_rows(layers: list[ModalSet], *, constraint_spacing_m: float | None = None) -> tuple[sp.csr_matrix, list]:
+    """Coupling rows ``[.., Ca, -Cb, ..]`` of every interface on the concatenated layer DOFs.
+
+    Returns the (n_c, sum of ndof) matrix and the number of rows per interface.
+    """
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    n_total = int(offsets[-1])
+    rows, counts = [], []
+    for k in range(len(layers) - 1):
+        ca, cb = interface_constraints(layers[k], layers[k + 1], spacing_m=constraint_spacing_m)
+        n_c = ca.shape[0]
+        left = sp.csr_matrix((n_c, int(offsets[k])))
+        right = sp.csr_matrix((n_c, n_total - int(offsets[k + 2])))
+        rows.append(sp.hstack([left, ca, -cb, right], format="csr"))
+        counts.append(int(n_c))
+    if not rows:
+        return sp.csr_matrix((0, n_total)), counts
+    return sp.vstack(rows, format="csr"), counts
+
+
+def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing_m: float | None = None,
+                  progress=None) -> ModalSet:
+    """The layers coupled at their interfaces (Sec. 3.7, Figure 5-9), modes to ``f_max_hz``.
+
+    One reduction of the stacked layer coordinates (:func:`railvib.modal.join`),
+    equal to coupling layer by layer with every intermediate mode kept.
+    """
     from railvib import modal
 
     say = progress or (lambda s: None)
-    ground = layers[0]
-    ranks = []
-    for k, lower in enumerate(layers[1:], start=1):
-        ca, cb = interface_constraints(ground, lower, spacing_m=constraint_spacing_m)
-        last = k == len(layers) - 1
-        f_cut = f_max_hz if last else f_max_intermediate_hz
-        keep_all = f_cut is None
-        if keep_all:  # keep every coupled mode (enriched bases are cut only after fixing)
-            f_cut = 1.0 + 2 * max(float(ground.freq_hz.max()), float(lower.freq_hz.max()))
-        say(f"coupling layer {k + 1}: {ground.n_modes} + {lower.n_modes} modes, {ca.shape[0]} constraints, "
-            f"keeping modes <= {f_cut} Hz")
-        with warnings.catch_warnings():
-            if keep_all:  # no truncation happens, so the band warning does not apply
-                warnings.simplefilter("ignore", modal.TruncationWarning)
-            ground = modal.couple(ground, lower, ca, cb, f_cut, names=("upper", f"layer_{k + 1}"))
-        ranks.append(ground.attrs["health"].get("constraint_rank"))
-        say(f"  -> {ground.n_modes} modes, constraint rank {ranks[-1]}")
+    C, counts = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
+    say(f"coupling {len(layers)} layers: {[ms.n_modes for ms in layers]} modes, interface rows {counts}, "
+        f"keeping modes <= {f_max_hz} Hz")
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), progress=say)
     health = dict(ground.attrs.get("health", {}))
-    health["interface_ranks"] = ranks
+    health["interface_rows"] = counts
+    say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}")
+    return ground.replace(attrs={**ground.attrs, "health": health})
+
+
+def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
+                 constraint_spacing_m: float | None = None, progress=None) -> ModalSet:
+    """The coupled ground with y = 0, y = L_y fixed and u_x = 0 on x = 0 (Secs. 3.8, 5.4).
+
+    Coupling and fixing rows are imposed in one reduction of the stacked layer
+    coordinates (:func:`railvib.modal.join`). This equals fixing the coupled ground of
+    :func:`couple_layers` had it kept every mode; the free-interface coupled modes cut
+    at any band would need many more modes than constraints to represent a fixed face
+    (measured on the default preset: 5 of 750 coupled modes survived fixing).
+    The fixing points are each layer's lattice (the points its enrichment was built
+    for, :func:`fixing_constraints`).
+    """
+    from railvib import modal
+
+    say = progress or (lambda s: None)
+    C_int, counts = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    fix_rows = []
+    for k, ms in enumerate(layers):
+        cf = fixing_constraints(ms, size_y_m=size_y_m, spacing_m=constraint_spacing_m)
+        fix_rows.append(sp.hstack([sp.csr_matrix((cf.shape[0], int(offsets[k]))), cf,
+                                   sp.csr_matrix((cf.shape[0], int(offsets[-1] - offsets[k + 1])))], format="csr"))
+    C_fix = sp.vstack(fix_rows, format="csr")
+    say(f"fixing the coupled ground: {[ms.n_modes for ms in layers]} layer modes, interface rows {counts}, "
+        f"fixing rows {C_fix.shape[0]}, keeping modes <= {f_max_hz} Hz")
+    ground = modal.join(layers, sp.vstack([C_int, C_fix], format="csr"), f_max_hz,
+                        names=_layer_names(layers), progress=say)
+    health = dict(ground.attrs.get("health", {}))
+    health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]))
+    say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}, "
+        f"complex pairs realified {health.get('n_complex_realified', 0)} "
+        f"(max |Im|/Re {health.get('max_rel_imag_realified', 0):.2g})")
     return ground.replace(attrs={**ground.attrs, "health": health})
 
 

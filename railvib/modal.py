@@ -65,7 +65,7 @@ from railvib.modalset import ModalSet, check_dof_fields, read_common, write_comm
 
 __all__ = [
     "DampedModalSet", "TruncationWarning", "SpectrumWarning", "scale", "couple", "fix",
-    "damp", "add_dampers", "selection_matrix", "RANK_RTOL", "BAND_MARGIN",
+    "damp", "add_dampers", "selection_matrix", "join", "couple_damped", "RANK_RTOL", "BAND_MARGIN",
 ]
 
 #: Relative singular-value tolerance for the rank of a constraint matrix.
@@ -76,6 +76,8 @@ ZERO_RTOL = 1e-9
 #: round-off on the test systems is ~1e-17 relative; 1e-9 leaves a wide margin while a
 #: genuinely complex pair at 1 Hz in a 110 Hz band (|Im| / max ~ 1e-6) is still caught.
 IMAG_RTOL = 1e-9
+#: A realified complex pair with |Im| / Re omega^2 above this is warned about.
+REALIFY_WARN_RTOL = 1e-2
 #: Inputs should hold modes up to at least BAND_MARGIN * f_max (else TruncationWarning).
 BAND_MARGIN = 1.1
 #: A mode is treated as critically damped (a Jordan pair) when the half-split
@@ -215,7 +217,142 @@ def _sv_health(s: np.ndarray, rank: int, prefix: str = "") -> dict:
             f"{prefix}sv_ratio_max_dropped": float(s[rank] / s[0]) if rank < s.size else 0.0}
 
 
-def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol):
+def _row_basis(S: np.ndarray, rtol: float, rank: int | None = None):
+    """Orthonormal rows (rank, n) spanning the row space of S, the rank and the singular values."""
+    n = S.shape[1]
+    if S.shape[0] == 0 or n == 0:
+        return np.zeros((0, n)), 0, np.zeros(0)
+    try:
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesdd", check_finite=False)
+    except np.linalg.LinAlgError:  # pragma: no cover - gesdd convergence failure
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesvd", check_finite=False)
+    if rank is None:
+        rank = int(np.count_nonzero(s > rtol * s[0])) if s[0] > 0 else 0
+    return np.ascontiguousarray(vh[:rank]), rank, s
+
+
+def _pencil_pairs(Kr: np.ndarray, Mr: np.ndarray):
+    """Real eigen-decomposition of the small pencil ``Kr x = w2 Mr x``.
+
+    Real LAPACK ``dgeev`` of ``Mr^-1 Kr``: real eigenvalues come out exactly real,
+    complex ones in exact conjugate pairs (``+Im`` first). Returns ``lam_re, lam_im``
+    (a pair's two columns both carry ``(a, |b|)``), the real basis ``Xr`` (real
+    eigenvectors; Re and Im parts of a pair's vector) and ``Y`` with
+    ``Y^T Mr Xr = I`` exactly (``Y^T = Xr^-1 Mr^-1``), so that ``Y^T Kr Xr`` is
+    diagonal except for the ``[[a, b], [-b, a]]`` blocks of the pairs.
+    """
+    m = Kr.shape[0]
+    lu = sla.lu_factor(Mr, check_finite=False)
+    G = sla.lu_solve(lu, Kr, check_finite=False)
+    lam, V = sla.eig(G, check_finite=False)
+    Xr = np.empty((m, m))
+    lam_re, lam_im = lam.real.copy(), lam.imag.copy()
+    j = 0
+    while j < m:
+        if lam_im[j] == 0.0:
+            Xr[:, j] = V[:, j].real
+            j += 1
+        else:
+            Xr[:, j], Xr[:, j + 1] = V[:, j].real, V[:, j].imag
+            lam_re[j + 1], lam_im[j + 1] = lam_re[j], abs(lam_im[j])
+            lam_im[j] = abs(lam_im[j])
+            j += 2
+    Z = np.linalg.inv(Xr)
+    Y = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)  # Y^T = X^-1 M_r^-1
+    cond = float(np.linalg.norm(Xr, 1) * np.linalg.norm(Z, 1))
+    return lam_re, lam_im, Xr, Y, cond
+
+
+def _bordered_band(omega2, R_r, R_l, w2_max, k0, say=None):
+    """Right and left bases of the constrained band by shift-invert Arnoldi.
+
+    The constrained problem in modal coordinates ``q`` (``R_r q = 0``, residual
+    ``(Lambda - w2) q`` in the row space of ``R_l``) is the bordered pencil::
+
+        [[Lambda, -R_l^T], [R_r, 0]] [q; mu] = w2 [[I, 0], [0, 0]] [q; mu].
+
+    With ``D = Lambda - sigma I`` (diagonal) a shift-invert solve costs two products
+    with the r x n constraint rows and one solve with the r x r Schur complement
+    ``R_r D^-1 R_l^T``: nothing of size n x n is formed. ARPACK returns the
+    eigenvalues nearest ``sigma = w2_max / 2``; ``k`` grows until the farthest lies
+    beyond the band on both sides (so the band is complete). The left basis comes
+    from the transposed problem (``R_r`` and ``R_l`` swapped). Complex pairs are
+    returned as their real invariant subspaces (Re and Im parts).
+
+    Returns ``Vr, Vl`` (n, k) real bases and a health dict.
+    """
+    import scipy.sparse.linalg as spla
+
+    n = omega2.size
+    sigma = 0.5 * w2_max
+    d = omega2 - sigma
+    if np.any(np.abs(d) < 1e-12 * max(abs(sigma), 1.0)):
+        sigma *= 1.0 + 1e-6
+        d = omega2 - sigma
+    dinv = 1.0 / d
+
+    def operator(Ra, Rb):
+        # solve D q - Rb^T mu = b, Ra q = 0
+        sch = sla.lu_factor((Ra * dinv) @ Rb.T, check_finite=False)
+
+        def solve(b):
+            y = dinv * b
+            mu = -sla.lu_solve(sch, Ra @ y, check_finite=False)
+            return y + dinv * (Rb.T @ mu)
+        return solve
+
+    ops = {"right": operator(R_r, R_l), "left": operator(R_l, R_r)}
+    need = 1.02 * 0.5 * w2_max          # certified disc radius: [-1 %, 101 %] of the band
+    k = int(min(max(k0, 20), n - 2))
+    out, tries = {}, 0
+    while True:
+        tries += 1
+        res = {}
+        for side, solve in ops.items():
+            op = spla.LinearOperator((n, n), matvec=solve, dtype=float)
+            dummy = spla.LinearOperator((n, n), matvec=lambda x: omega2 * x, dtype=float)
+            v0 = solve(np.ones(n) + np.linspace(0.0, 1.0, n))     # deterministic start, in the constrained space
+            lam, vec = spla.eigs(dummy, k=k, sigma=sigma, OPinv=op, which="LM", tol=1e-12,
+                                 ncv=min(n - 1, int(1.5 * k) + 20), v0=v0)
+            res[side] = (lam, vec)
+        radius = min(float(np.abs(res[s][0] - sigma).max()) for s in res)
+        if say:
+            say(f"  band solver: k = {k}, certified radius {radius / (0.5 * w2_max):.3f} x half band")
+        if radius >= need or k >= n - 2:
+            break
+        k = int(min(n - 2, max(k + 20, 1.5 * k)))
+    for side, (lam, vec) in res.items():
+        sel = np.flatnonzero(lam.real <= w2_max * 1.01)
+        lam, vec = lam[sel], vec[:, sel]
+        cols, done = [], np.zeros(lam.size, bool)
+        scale = max(float(np.abs(omega2).max()), 1.0)
+        for j in np.argsort(lam.real, kind="stable"):
+            if done[j]:
+                continue
+            done[j] = True
+            if abs(lam[j].imag) <= 1e-14 * scale:
+                v = vec[:, j]
+                i = np.argmax(np.abs(v))
+                cols.append((v * (abs(v[i]) / v[i])).real)
+            else:   # a pair: its conjugate is also in the list; take Re and Im once
+                partner = np.flatnonzero(~done & (np.abs(lam - lam[j].conj()) <= 1e-8 * scale))
+                if partner.size:
+                    done[partner[0]] = True
+                cols.extend([vec[:, j].real, vec[:, j].imag])
+        V = np.column_stack(cols) if cols else np.zeros((n, 0))
+        out[side] = np.linalg.qr(V)[0] if V.shape[1] else V
+    health = {"band_solver": "bordered shift-invert Arnoldi", "band_solver_k": int(k),
+              "band_solver_tries": tries, "band_solver_radius_rel": float(radius / (0.5 * w2_max))}
+    return out["right"], out["left"], health
+
+
+#: Reduced problems with more input modes than this (and a band well inside the
+#: spectrum) are solved by :func:`_bordered_band` instead of a dense ``dgeev``.
+DENSE_REDUCED_LIMIT = 1500
+
+
+def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str = "realify",
+                       method: str = "auto", progress=None):
     """Solve the constrained problem in (stacked) modal coordinates.
 
     Parameters
@@ -224,18 +361,66 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol):
     S_r : (n_c, n) constraint matrix on right shapes, ``C Phi``
     S_l : (n_c, n) or None; ``C Psi`` for a non-symmetric set
     w2_max : float, keep modes with omega^2 <= w2_max
+    complex_pairs : "realify" (default) or "drop"
+        A complex pair ``a +- i b`` of the reduced non-symmetric problem (its
+        projection is not normal, though the full operator's band spectrum is
+        real): "realify" keeps the pair's real invariant subspace as two modes at
+        ``omega^2 = a`` (the skew part ``b`` of the modal stiffness is discarded;
+        ``max_rel_imag_realified`` reports ``|b| / a``), "drop" discards it.
+    method : "auto", "dense" or "band"
+        "dense": null-space basis and ``dgeev`` of the whole reduced problem.
+        "band": :func:`_bordered_band` (shift-invert Arnoldi on the bordered
+        system) finds the band's right and left invariant subspaces, then the same
+        Petrov-Galerkin step is done on them; O(n r) per solve, no n x n matrix.
+        "auto": "band" when ``n > DENSE_REDUCED_LIMIT`` and fewer than n/3 input
+        modes lie in the band.
 
     Returns
     -------
     w2 : (k,) ascending; Qr : (n, k); Ql : (n, k) or None; health : dict
     """
+    if complex_pairs not in ("realify", "drop"):
+        raise ValueError(f"complex_pairs must be 'realify' or 'drop'; got {complex_pairs!r}")
+    if method not in ("auto", "dense", "band"):
+        raise ValueError(f"method must be 'auto', 'dense' or 'band'; got {method!r}")
     n = omega2.size
     scale = float(omega2.max()) if n and omega2.max() > 0 else 1.0
     zero_tol = ZERO_RTOL * scale
     health: dict = {"modes_in": int(n), "n_constraints": int(S_r.shape[0]), "rank_rtol": rank_rtol}
-    Tr, rank, s_r = _null_space(S_r, rank_rtol)
-    health["constraint_rank"] = int(rank)
-    health.update(_sv_health(s_r, rank))
+    n_band_in = int(np.count_nonzero(omega2 <= w2_max))
+    use_band = method == "band" or (method == "auto" and n > DENSE_REDUCED_LIMIT and 3 * n_band_in < n)
+
+    if use_band:
+        R_r, rank, s_r = _row_basis(S_r, rank_rtol)
+        health["constraint_rank"] = int(rank)
+        health.update(_sv_health(s_r, rank))
+        if S_l is None:
+            R_l, s_l = R_r, s_r
+        else:
+            R_l, _, s_l = _row_basis(S_l, rank_rtol, rank=rank)
+            health.update(_sv_health(s_l, rank, prefix="left_"))
+            left_rank = int(np.count_nonzero(s_l > rank_rtol * s_l[0])) if s_l.size and s_l[0] > 0 else 0
+            health["left_constraint_rank"] = left_rank
+        k0 = n_band_in + 20   # constrained eigenvalues interlace above the free ones
+        Vr, Vl, h_band = _bordered_band(omega2, R_r, R_l, w2_max, k0, say=progress)
+        health.update(h_band)
+        if S_l is None:
+            Tr = Tl = Vr
+        else:
+            Tr, Tl = Vr, Vl
+        s_r_full = s_r
+    else:
+        Tr, rank, s_r_full = _null_space(S_r, rank_rtol)
+        health["constraint_rank"] = int(rank)
+        health.update(_sv_health(s_r_full, rank))
+        if S_l is not None:
+            Tl, _, s_l = _null_space(S_l, rank_rtol, rank=rank)
+            health.update(_sv_health(s_l, rank, prefix="left_"))
+            left_rank = int(np.count_nonzero(s_l > rank_rtol * s_l[0])) if s_l.size and s_l[0] > 0 else 0
+            health["left_constraint_rank"] = left_rank
+            if left_rank != rank:
+                warnings.warn(f"rank of C Psi ({left_rank}) differs from rank of C Phi ({rank}); "
+                              f"using {rank} test constraints", SpectrumWarning, stacklevel=3)
     m = Tr.shape[1]
 
     if S_l is None:  # ---------------------------------------------------- symmetric
@@ -259,59 +444,52 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol):
         health["orthogonality_error"] = float(np.abs(Qr.T @ Qr - np.eye(k)).max()) if k else 0.0
         health["stiffness_error_rel"] = (float(np.abs(Qr.T @ (omega2[:, None] * Qr) - np.diag(w2)).max()
                                               / scale) if k else 0.0)
-        health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r[0])
-                                             if k and s_r.size and s_r[0] > 0 else 0.0)
+        health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
+                                             if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
         health["modes_kept"] = int(k)
         health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
         return w2, Qr, None, health
 
     # ----------------------------------------------------------------- non-symmetric
-    Tl, _, s_l = _null_space(S_l, rank_rtol, rank=rank)
-    health.update(_sv_health(s_l, rank, prefix="left_"))
-    left_rank = int(np.count_nonzero(s_l > rank_rtol * s_l[0])) if s_l.size and s_l[0] > 0 else 0
-    health["left_constraint_rank"] = left_rank
-    if left_rank != rank:
-        warnings.warn(f"rank of C Psi ({left_rank}) differs from rank of C Phi ({rank}); "
-                      f"using {rank} test constraints", SpectrumWarning, stacklevel=3)
     if m == 0:
         health.update(modes_kept=0, n_rigid=0, orthogonality_error=0.0, stiffness_error_rel=0.0,
-                      max_abs_imag_omega2=0.0, n_complex_dropped=0)
+                      max_abs_imag_omega2=0.0, n_complex_dropped=0, n_complex_realified=0)
         return np.zeros(0), np.zeros((n, 0)), np.zeros((n, 0)), health
+    if Tl.shape[1] != m:
+        raise RuntimeError(f"band solver: {m} right but {Tl.shape[1]} left basis vectors; "
+                           "the band edge cuts a cluster (try method='dense')")
     Mr = Tl.T @ Tr
     Kr = Tl.T @ (omega2[:, None] * Tr)
-    lu = sla.lu_factor(Mr, check_finite=False)
-    G = sla.lu_solve(lu, Kr, check_finite=False)
-    lam, V = sla.eig(G, check_finite=False)
-    # real representation: columns (Re v, Im v) for a conjugate pair (dgeev order: +Im first)
-    Xr = np.empty((m, m))
-    lam_re, lam_im = lam.real.copy(), lam.imag.copy()
-    j = 0
-    while j < m:
-        if lam_im[j] == 0.0:
-            Xr[:, j] = V[:, j].real
-            j += 1
-        else:
-            Xr[:, j], Xr[:, j + 1] = V[:, j].real, V[:, j].imag
-            lam_re[j + 1], lam_im[j + 1] = lam_re[j], lam_im[j]
-            j += 2
-    Z = np.linalg.inv(Xr)
-    Y = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)  # Y^T = X^-1 M_r^-1
-    health["cond_eigenvectors_1"] = float(np.linalg.norm(Xr, 1) * np.linalg.norm(Z, 1))
+    lam_re, lam_im, Xr, Y, cond = _pencil_pairs(Kr, Mr)
+    health["cond_eigenvectors_1"] = cond
     imag_tol = IMAG_RTOL * scale
     cplx = np.abs(lam_im) > imag_tol
     in_band = lam_re <= w2_max
     n_cplx = int(np.count_nonzero(cplx & in_band))
-    if n_cplx:
-        warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are "
-                      f"complex (max |Im omega^2| = {np.abs(lam_im[cplx & in_band]).max():.3g}); "
-                      f"dropped", SpectrumWarning, stacklevel=3)
-    neg = (lam_re < -zero_tol) & ~cplx
-    if np.any(neg):
-        warnings.warn(f"{int(neg.sum())} negative reduced eigenvalues dropped "
+    neg = lam_re < -zero_tol
+    rel_im = np.abs(lam_im) / np.maximum(np.abs(lam_re), zero_tol)
+    if complex_pairs == "drop":
+        if n_cplx:
+            warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are "
+                          f"complex (max |Im omega^2| = {np.abs(lam_im[cplx & in_band]).max():.3g}); "
+                          f"dropped", SpectrumWarning, stacklevel=3)
+        neg &= ~cplx
+        keep = ~cplx & ~neg & in_band
+        health["n_complex_dropped"] = n_cplx
+        health["n_complex_realified"] = 0
+    else:
+        keep = ~neg & in_band
+        health["n_complex_dropped"] = 0
+        health["n_complex_realified"] = n_cplx
+        health["max_rel_imag_realified"] = float(rel_im[keep & cplx].max()) if np.any(keep & cplx) else 0.0
+        if n_cplx and health["max_rel_imag_realified"] > REALIFY_WARN_RTOL:
+            warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are complex "
+                          f"(max |Im|/Re omega^2 = {health['max_rel_imag_realified']:.3g}); kept as real pairs "
+                          f"at Re omega^2", SpectrumWarning, stacklevel=3)
+    if np.any(neg & in_band):
+        warnings.warn(f"{int(np.count_nonzero(neg & in_band))} negative reduced eigenvalues dropped "
                       f"(min {lam_re[neg].min():.3g} rad^2/s^2)", SpectrumWarning, stacklevel=3)
-    keep = ~cplx & ~neg & in_band
-    health["n_complex_dropped"] = n_cplx
-    health["max_abs_imag_omega2"] = float(np.abs(lam_im[keep]).max()) if keep.any() else 0.0
+    health["max_abs_imag_omega2"] = float(np.abs(lam_im[keep & ~cplx]).max()) if np.any(keep & ~cplx) else 0.0
     health["max_abs_imag_omega2_all"] = float(np.abs(lam_im).max())
     idx = np.flatnonzero(keep)
     w2 = lam_re[idx]
@@ -322,10 +500,20 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol):
     Qr, Ql = Tr @ X, Tl @ Yk
     k = w2.size
     health["orthogonality_error"] = float(np.abs(Ql.T @ Qr - np.eye(k)).max()) if k else 0.0
-    health["stiffness_error_rel"] = (float(np.abs(Ql.T @ (omega2[:, None] * Qr) - np.diag(w2)).max()
-                                          / scale) if k else 0.0)
-    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r[0])
-                                         if k and s_r.size and s_r[0] > 0 else 0.0)
+    offdiag = Ql.T @ (omega2[:, None] * Qr) - np.diag(w2)
+    if complex_pairs == "realify" and k:   # the discarded skew parts are reported separately
+        health["stiffness_skew_rel"] = float(np.abs(offdiag).max() / scale)
+        ii = np.arange(k)
+        offdiag[ii, ii] = 0.0
+        pos = {j: i for i, j in enumerate(idx)}
+        for i, j in enumerate(idx):   # zero the 2 x 2 pair blocks
+            if cplx[j]:
+                for jj in (j - 1, j + 1):
+                    if jj in pos and cplx[jj] and lam_re[jj] == lam_re[j]:
+                        offdiag[i, pos[jj]] = 0.0
+    health["stiffness_error_rel"] = float(np.abs(offdiag).max() / scale) if k else 0.0
+    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
+                                         if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
     health["modes_kept"] = int(k)
     health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
     return w2, Qr, Ql, health
@@ -377,7 +565,8 @@ def scale(ms: ModalSet, E_ratio: float = 1.0, rho_ratio: float = 1.0) -> ModalSe
 
 # --------------------------------------------------------------------------- couple / fix
 def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, str] = ("a", "b"),
-           rank_rtol: float = RANK_RTOL) -> ModalSet:
+           rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
+           progress=None) -> ModalSet:
     """Rigidly couple two modal sets: ``Ca u_a = Cb u_b`` (thesis Sec. 3.7).
 
     The constraint in stacked modal coordinates is ``S [q_a; q_b] = 0`` with
@@ -406,6 +595,10 @@ def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, 
         would turn ``"/"`` into nested groups.
     rank_rtol : float
         Relative singular-value tolerance for the constraint rank.
+    complex_pairs, method, progress
+        See :func:`_constrained_modes` ("realify" complex pairs of the reduced
+        non-symmetric problem or "drop" them; "dense" or "band" solver; a callable
+        receiving progress lines).
 
     Returns
     -------
@@ -436,7 +629,7 @@ def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, 
     symmetric = a.is_symmetric and b.is_symmetric
     S_l = None if symmetric else np.hstack([_matmul(Ca, a.left), -_matmul(Cb, b.left)])
     w2max = (2.0 * np.pi * f_max) ** 2
-    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, w2max, rank_rtol)
+    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, w2max, rank_rtol, complex_pairs, method, progress)
 
     shapes = np.vstack([a.shapes @ Qr[:na], b.shapes @ Qr[na:]])
     left = None if symmetric else np.vstack([a.left @ Ql[:na], b.left @ Ql[na:]])
@@ -466,7 +659,8 @@ def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, 
                     groups=groups, mass_kg=mass, attrs=attrs)
 
 
-def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL) -> ModalSet:
+def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify",
+        method: str = "auto", progress=None) -> ModalSet:
     """Impose ``C u = 0`` (fixed faces, symmetry planes; thesis Sec. 3.8).
 
     Parameters
@@ -479,6 +673,8 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL) -> Modal
         Keep modes with frequency <= f_max (Hz); TruncationWarning as in :func:`couple`.
     rank_rtol : float
         Relative singular-value tolerance for the constraint rank.
+    complex_pairs, method, progress
+        As in :func:`couple`.
 
     Returns
     -------
@@ -493,7 +689,8 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL) -> Modal
     omega2 = ms.omega_rad_s ** 2
     S_r = _matmul(C, ms.shapes)
     S_l = None if ms.is_symmetric else _matmul(C, ms.left_shapes)
-    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol)
+    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                            complex_pairs, method, progress)
     health.update(max_input_freq_hz=top, symmetric=bool(ms.is_symmetric))
     attrs = dict(ms.attrs)
     attrs["provenance"] = {"operation": "fix", "f_max_hz": f_max, "n_constraints": int(C.shape[0]),
@@ -502,6 +699,84 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL) -> Modal
     attrs["health"] = health
     return ms.replace(freq_hz=_freq_from_w2(w2), shapes=ms.shapes @ Qr,
                       left_shapes=None if Ql is None else ms.left_shapes @ Ql, attrs=attrs)
+
+
+def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = None,
+         rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
+         progress=None) -> ModalSet:
+    """Constrain several modal sets at once: ``C [u_1; u_2; ...] = 0``.
+
+    One reduction for what :func:`couple` and :func:`fix` do in steps: with every
+    subsystem mode kept, coupling the sets pairwise and then fixing gives the same
+    modes as one call with the interface and fixing rows stacked in ``C`` (the
+    constrained space is the same). Doing it at once avoids the intermediate
+    eigen-solutions, which must keep every mode so as not to truncate
+    (thesis Secs. 3.7-3.8; NUMERICS.md: null space of the constraint matrix).
+
+    Parameters
+    ----------
+    sets : list of ModalSet
+        Subsystems; the result's DOFs are theirs, in order.
+    C : (n_c, sum of ndof) sparse or dense
+        Constraint rows on the concatenated DOFs (coupling rows ``[.., Ca, .., -Cb, ..]``,
+        fixing rows selecting DOFs); dimensionless weights.
+    f_max : float
+        Keep modes with frequency <= f_max (Hz).
+    names : list of str, optional
+        Group prefixes (default ``"s0", "s1", ...``); groups as in :func:`couple`:
+        ``"<name>:<g>"`` per set plus the merged bare ``"<g>"``.
+    rank_rtol, complex_pairs, method, progress
+        As in :func:`couple`.
+
+    Returns
+    -------
+    ModalSet
+        Mass-normalised modes on the concatenated DOFs.
+    """
+    if not sets:
+        raise ValueError("join needs at least one modal set; got an empty list")
+    for i, ms in enumerate(sets):
+        _require(ms, ModalSet, f"sets[{i}]")
+    names = list(names) if names is not None else [f"s{i}" for i in range(len(sets))]
+    if (len(names) != len(sets) or len(set(names)) != len(names)
+            or not all(isinstance(x, str) and x and "/" not in x and ":" not in x for x in names)):
+        raise ValueError(f"names must be {len(sets)} distinct non-empty strings without '/' or ':'; got {names!r}")
+    f_max = _check_positive(f_max, "f_max", "Hz")
+    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
+    ndofs = [ms.ndof for ms in sets]
+    offsets = np.concatenate([[0], np.cumsum(ndofs)]).astype(int)
+    C = _as_constraint(C, "C", int(offsets[-1]))
+    tops = [_warn_band(ms, f_max, f"join: {nm}") for ms, nm in zip(sets, names)]
+    symmetric = all(ms.is_symmetric for ms in sets)
+    C = sp.csc_matrix(C) if sp.issparse(C) else np.asarray(C)
+    blocks = [C[:, offsets[i]:offsets[i + 1]] for i in range(len(sets))]
+    S_r = np.hstack([_matmul(b, ms.shapes) for b, ms in zip(blocks, sets)])
+    S_l = None if symmetric else np.hstack([_matmul(b, ms.left) for b, ms in zip(blocks, sets)])
+    omega2 = np.concatenate([ms.omega_rad_s ** 2 for ms in sets])
+    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                            complex_pairs, method, progress)
+    mode_off = np.concatenate([[0], np.cumsum([ms.n_modes for ms in sets])]).astype(int)
+    shapes = np.vstack([ms.shapes @ Qr[mode_off[i]:mode_off[i + 1]] for i, ms in enumerate(sets)])
+    left = None if symmetric else np.vstack([ms.left @ Ql[mode_off[i]:mode_off[i + 1]]
+                                             for i, ms in enumerate(sets)])
+    groups = {}
+    for nm, ms, off in zip(names, sets, offsets):
+        groups.update({f"{nm}:{k}": v + off for k, v in ms.groups.items()})
+    for k in sorted({g for ms in sets for g in ms.groups}):
+        if k in groups:
+            continue
+        groups[k] = np.concatenate([ms.groups[k] + off for ms, off in zip(sets, offsets) if k in ms.groups])
+    mass = (np.concatenate([ms.mass_kg for ms in sets]) if all(ms.mass_kg is not None for ms in sets) else None)
+    health.update(modes_in=[int(ms.n_modes) for ms in sets], max_input_freq_hz=tops, symmetric=bool(symmetric))
+    attrs = {"provenance": {"operation": "join", "f_max_hz": f_max, "names": names,
+                            "n_constraints": int(C.shape[0]), "rank_rtol": rank_rtol,
+                            "complex_pairs": complex_pairs, "constraint_fingerprint": _fingerprint(C),
+                            "inputs": [ms.attrs.get("provenance", {}) for ms in sets]},
+             "health": health}
+    return ModalSet(freq_hz=_freq_from_w2(w2), shapes=shapes, left_shapes=left,
+                    coords=np.vstack([ms.coords for ms in sets]),
+                    component=np.concatenate([ms.component for ms in sets]),
+                    groups=groups, mass_kg=mass, attrs=attrs)
 
 
 # --------------------------------------------------------------------------- damped sets
@@ -893,6 +1168,155 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
     return Xn, max_cluster
 
 
+def _real_pencil_modes(E2, F, Ur, Wr, sym: bool, w_max: float | None = None):
+    """Damped modes of the real first-order modal form ``E2 s' = F s + Wr^T f``, ``u = Ur s``.
+
+    Real ``dgeev`` of ``E2^-1 F`` (overdamped eigenvalues come out exactly real,
+    complex ones in exact conjugate pairs); entries with ``Im >= 0`` kept (and
+    ``|lambda| <= w_max`` if given), ordered by ``|lambda|``, normalised with the
+    transpose ``y^T E2 x = 1`` (``y = x`` when symmetric, degenerate clusters
+    handled by :func:`_symmetric_normalise`); real eigenvalues stored with the
+    ``1/sqrt(2)`` of :class:`DampedModalSet`. Returns ``lam, U, W, health``.
+    """
+    health = {}
+    lu = sla.lu_factor(E2, check_finite=False)
+    G = sla.lu_solve(lu, F, check_finite=False)
+    lam, X = sla.eig(G, check_finite=False)
+    keep = lam.imag >= 0
+    if w_max is not None:
+        keep &= np.abs(lam) <= w_max
+    n_pos, n_neg = int(np.count_nonzero(lam.imag > 0)), int(np.count_nonzero(lam.imag < 0))
+    if n_pos != n_neg:  # cannot happen with dgeev on a real matrix
+        warnings.warn(f"unpaired complex eigenvalues ({n_pos} vs {n_neg})", SpectrumWarning, stacklevel=3)
+    Z = np.linalg.inv(X)
+    health["cond_eigenvectors_1"] = float(np.linalg.norm(X, 1) * np.linalg.norm(Z, 1))
+    if health["cond_eigenvectors_1"] > 1e12:
+        warnings.warn(f"eigenvector matrix nearly singular (cond_1 = {health['cond_eigenvectors_1']:.3g}):"
+                      f" a (nearly) defective, critically damped pencil; results may be inaccurate",
+                      SpectrumWarning, stacklevel=3)
+    idx = np.flatnonzero(keep)
+    idx = idx[np.argsort(np.abs(lam[idx]), kind="stable")]
+    lam_k, Xk = lam[idx], X[:, idx]
+    if sym:
+        Xk, max_cluster = _symmetric_normalise(Xk, E2)
+        Yk = Xk
+        health["max_degenerate_cluster"] = int(max_cluster)
+    else:
+        Yk = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)[:, idx]  # Y^T = X^-1 E2^-1
+    orth = Yk.T @ (E2 @ Xk) - np.eye(idx.size)
+    resid = F @ Xk - (E2 @ Xk) * lam_k
+    health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
+    health["eigen_residual_rel"] = (float(np.abs(resid).max() / (np.abs(F).max() * np.abs(Xk).max()))
+                                    if idx.size else 0.0)
+    real = lam_k.imag == 0
+    fac = np.where(real, 1.0 / np.sqrt(2.0), 1.0)
+    U_new = (Ur @ Xk) * fac
+    W_new = None if sym else (Wr @ Yk) * fac
+    lam_k = np.where(real, lam_k.real + 0j, lam_k)
+    if np.any(lam_k.real > 1e-12 * np.abs(lam).max(initial=0.0)):
+        warnings.warn("eigenvalue with positive real part (unstable) after adding dampers or coupling",
+                      SpectrumWarning, stacklevel=3)
+    return lam_k, U_new, W_new, health
+
+
+def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
+                  names: tuple[str, str] = ("a", "b"), rank_rtol: float = RANK_RTOL) -> DampedModalSet:
+    """Rigidly couple two damped modal sets, ``Ca u_a = Cb u_b`` (thesis Sec. 3.7, last
+    paragraph; Sec. 5.4, Figure 5-13: track on ground).
+
+    NUMERICS.md: in modal state coordinates the displacement constraint holds for the
+    velocities too, so both rows are imposed. Each set is written in its real
+    first-order modal form (:func:`_real_state_basis`: ``E s' = F s + W_r^T f``,
+    ``u = U_r s``, velocity ``U_r E^-1 F s``); the stacked constraint rows are::
+
+        S_r = [[Ca U_a, -Cb U_b], [Ca U_a G_a, -Cb U_b G_b]],   G = E^-1 F,
+
+    the trial basis ``T_r = null(S_r)`` and the test basis ``T_l = null(S_l)`` (the
+    same rows on the left shapes, which carry the constraint forces; ``T_l = T_r``
+    when both sets are symmetric: the transpose projection that keeps the
+    complex-symmetric structure). ``(T_l^T E T_r, T_l^T F T_r)`` is then solved as
+    in :func:`add_dampers`. With every mode of both sets kept this equals the damped
+    modes of the directly assembled system (tested).
+
+    Parameters
+    ----------
+    a, b : DampedModalSet
+    Ca : (n_c, a.ndof), Cb : (n_c, b.ndof) sparse or dense
+        Interface selection / interpolation rows (dimensionless), row for row.
+    f_max : float
+        Keep coupled modes with natural frequency ``|lambda| / 2 pi <= f_max`` (Hz).
+    names : (str, str)
+        Group prefixes as in :func:`couple`.
+
+    Returns
+    -------
+    DampedModalSet
+        On the DOFs of a followed by those of b.
+    """
+    _require(a, DampedModalSet, "a")
+    _require(b, DampedModalSet, "b")
+    f_max = _check_positive(f_max, "f_max", "Hz")
+    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
+    Ca = _as_constraint(Ca, "Ca", a.ndof)
+    Cb = _as_constraint(Cb, "Cb", b.ndof)
+    if Ca.shape[0] != Cb.shape[0]:
+        raise ValueError(f"Ca and Cb must have the same number of rows (constraints); "
+                         f"got Ca.shape = {Ca.shape}, Cb.shape = {Cb.shape}")
+    if (len(names) != 2 or not all(isinstance(x, str) and x and "/" not in x for x in names)
+            or names[0] == names[1]):
+        raise ValueError(f"names must be two distinct non-empty strings without '/'; got {names!r}")
+    sym = a.is_symmetric and b.is_symmetric
+    parts = []
+    for d in (a, b):
+        Ur, Wr, E, F = _real_state_basis(d, np.arange(d.n_modes), d.jordan_shapes, d.jordan_left,
+                                         d.jordan_sigma)
+        parts.append((Ur, Ur if Wr is None else Wr, E, F, np.linalg.solve(E, F)))
+    (Ua, Wa, Ea, Fa, Ga), (Ub, Wb, Eb, Fb, Gb) = parts
+    na = Ea.shape[0]
+    CUa, CUb = _matmul(Ca, Ua), _matmul(Cb, Ub)
+    S_r = np.vstack([np.hstack([CUa, -CUb]), np.hstack([CUa @ Ga, -CUb @ Gb])])
+    Tr, rank, s_r = _null_space(S_r, rank_rtol)
+    health = {"modes_in": [int(a.n_modes), int(b.n_modes)], "state_size_in": [int(na), int(Eb.shape[0])],
+              "n_constraints": int(Ca.shape[0]), "constraint_rank": int(rank), "symmetric": bool(sym)}
+    health.update(_sv_health(s_r, rank))
+    if sym:
+        Tl = Tr
+    else:
+        CWa, CWb = _matmul(Ca, Wa), _matmul(Cb, Wb)
+        S_l = np.vstack([np.hstack([CWa, -CWb]), np.hstack([CWa @ Ga, -CWb @ Gb])])
+        Tl, _, s_l = _null_space(S_l, rank_rtol, rank=rank)
+        health.update(_sv_health(s_l, rank, prefix="left_"))
+    E = sla.block_diag(Ea, Eb)
+    F = sla.block_diag(Fa, Fb)
+    U = np.vstack([np.hstack([Ua, np.zeros((a.ndof, Eb.shape[0]))]),
+                   np.hstack([np.zeros((b.ndof, na)), Ub])])
+    W = U if sym else np.vstack([np.hstack([Wa, np.zeros((a.ndof, Eb.shape[0]))]),
+                                 np.hstack([np.zeros((b.ndof, na)), Wb])])
+    E2, F2 = Tl.T @ E @ Tr, Tl.T @ F @ Tr
+    lam, U_new, W_new, h_pencil = _real_pencil_modes(E2, F2, U @ Tr, None if sym else W @ Tl, sym,
+                                                     w_max=2.0 * np.pi * f_max)
+    health.update(h_pencil)
+    health["state_size"] = int(E2.shape[0])
+    health["modes_kept"] = int(lam.size)
+    health["n_real_eigenvalues"] = int(np.count_nonzero(lam.imag == 0))
+    health["constraint_residual_rel"] = (float(np.abs(_matmul(Ca, U_new[:a.ndof]) - _matmul(Cb, U_new[a.ndof:])).max()
+                                               / max(np.abs(U_new).max(), 1e-300)) if lam.size else 0.0)
+    groups = {f"{names[0]}:{k}": v for k, v in a.groups.items()}
+    groups.update({f"{names[1]}:{k}": v + a.ndof for k, v in b.groups.items()})
+    mass = (np.concatenate([a.mass_kg, b.mass_kg]) if a.mass_kg is not None and b.mass_kg is not None else None)
+    attrs = {"provenance": {"operation": "couple_damped", "f_max_hz": f_max, "names": list(names),
+                            "n_constraints": int(Ca.shape[0]), "rank_rtol": rank_rtol,
+                            "constraint_fingerprint": _fingerprint(Ca, Cb),
+                            "inputs": [a.attrs.get("provenance", {}), b.attrs.get("provenance", {})]},
+             "health": health}
+    nd = a.ndof + b.ndof
+    return DampedModalSet(eigenvalues=lam, shapes=U_new, left_shapes=W_new,
+                          coords=np.vstack([a.coords, b.coords]),
+                          component=np.concatenate([a.component, b.component]),
+                          jordan_shapes=np.zeros((nd, 0)), jordan_left_shapes=None if sym else np.zeros((nd, 0)),
+                          jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
+
+
 def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
     """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
 
@@ -960,7 +1384,12 @@ def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
         B = sq * _matmul(C, PhiJ)
         if not sym:
             B = np.vstack([B, sq * _matmul(C, PsiJ)])
-        _, s, vh = sla.svd(B, full_matrices=True) if B.size else (None, np.zeros(0), np.eye(idx.size))
+        if B.size:   # economy SVD (U would be n_dampers^2), V completed to a square basis
+            _, s, vh = sla.svd(B, full_matrices=False)
+            if vh.shape[0] < idx.size:
+                vh = sla.qr(vh.T, mode="full")[0].T if vh.shape[0] else np.eye(idx.size)
+        else:
+            s, vh = np.zeros(0), np.eye(idx.size)
         nt = int(np.count_nonzero(s > tol_jordan))
         V = vh.T  # orthogonal: right rotated by V, left by V^-T = V
         for store_U, store_W, store_s, cols in ((jU_t, jW_t, js_t, V[:, :nt]), (jU_p, jW_p, js_p, V[:, nt:])):
@@ -982,41 +1411,8 @@ def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
         Bur = sq * _matmul(C, Ur)
         Bwr = Bur if sym else sq * _matmul(C, Wr)
         E2 = E + Bwr.T @ Bur
-        lu = sla.lu_factor(E2, check_finite=False)
-        G = sla.lu_solve(lu, F, check_finite=False)
-        lam, X = sla.eig(G, check_finite=False)
-        keep = lam.imag >= 0
-        n_pos, n_neg = int(np.count_nonzero(lam.imag > 0)), int(np.count_nonzero(lam.imag < 0))
-        if n_pos != n_neg:  # cannot happen with dgeev on a real matrix
-            warnings.warn(f"unpaired complex eigenvalues ({n_pos} vs {n_neg})", SpectrumWarning, stacklevel=2)
-        Z = np.linalg.inv(X)
-        health["cond_eigenvectors_1"] = float(np.linalg.norm(X, 1) * np.linalg.norm(Z, 1))
-        if health["cond_eigenvectors_1"] > 1e12:
-            warnings.warn(f"eigenvector matrix nearly singular (cond_1 = {health['cond_eigenvectors_1']:.3g}):"
-                          f" a (nearly) defective, critically damped pencil; results may be inaccurate",
-                          SpectrumWarning, stacklevel=2)
-        idx = np.flatnonzero(keep)
-        idx = idx[np.argsort(np.abs(lam[idx]), kind="stable")]
-        lam_k, Xk = lam[idx], X[:, idx]
-        if sym:
-            Xk, max_cluster = _symmetric_normalise(Xk, E2)
-            Yk = Xk
-            health["max_degenerate_cluster"] = int(max_cluster)
-        else:
-            Yk = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)[:, idx]  # Y^T = X^-1 E2^-1
-        orth = Yk.T @ (E2 @ Xk) - np.eye(idx.size)
-        resid = F @ Xk - (E2 @ Xk) * lam_k
-        health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
-        health["eigen_residual_rel"] = (float(np.abs(resid).max() / (np.abs(F).max() * np.abs(Xk).max()))
-                                        if idx.size else 0.0)
-        real = lam_k.imag == 0
-        fac = np.where(real, 1.0 / np.sqrt(2.0), 1.0)
-        U_new = (Ur @ Xk) * fac
-        W_new = None if sym else (Wr @ Yk) * fac
-        lam_k = np.where(real, lam_k.real + 0j, lam_k)
-        if np.any(lam_k.real > 1e-12 * np.abs(lam).max()):
-            warnings.warn("eigenvalue with positive real part (unstable) after adding dampers",
-                          SpectrumWarning, stacklevel=2)
+        lam_k, U_new, W_new, h_pencil = _real_pencil_modes(E2, F, Ur, Wr, sym)
+        health.update(h_pencil)
     else:
         lam_k = np.zeros(0, complex)
         U_new = np.zeros((dms.ndof, 0), complex)

@@ -68,3 +68,60 @@ def mesh_study_figures(sets: dict):
     for h in spacings:
         lines += [f"{h:g},{i + 1},{f:.6f}" for i, f in enumerate(elastic[h])]
     return fig_freq, fig_conv, "\n".join(lines) + "\n"
+
+
+def distance_figure(rows: list[dict], quantity: str, *, direction: str = "z", cases=None, title: str = ""):
+    """An indicator against distance from the track centre, one line per case
+    (thesis Figs. 7-1, 7-2, 7-27, 7-28, ...).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`railvib.results.indicator_rows` (with ``case``).
+    quantity : "ppv_m_s" | "kbfmax_m_s" | "vdb_db"
+    direction : "x" | "y" | "z"
+    cases : order of the cases (default: first appearance)
+    """
+    labels = {"ppv_m_s": ("PPV", "mm/s", 1e3), "kbfmax_m_s": ("KB$_{F,max}$", "mm/s", 1e3),
+              "vdb_db": ("VdB", "dB", 1.0)}
+    if quantity not in labels:
+        raise ValueError(f"quantity must be one of {sorted(labels)}; got {quantity!r}")
+    name, unit, fac = labels[quantity]
+    sel = [r for r in rows if r["direction"] == direction]
+    cases = cases or list(dict.fromkeys(r["case"] for r in sel))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    markers = "osd^v<>p*h"
+    for k, case in enumerate(cases):
+        pts = sorted((r["distance_m"], r[quantity] * fac) for r in sel if r["case"] == case)
+        if pts:
+            x, y = zip(*pts)
+            ax.plot(x, y, marker=markers[k % len(markers)], lw=1.2, label=case)
+    comp = {"x": "lateral", "y": "longitudinal", "z": "vertical"}[direction]
+    ax.set_xlabel("Distance from track centre (m)")
+    ax.set_ylabel(f"{name}, {comp} ({unit})")
+    if quantity != "vdb_db":
+        ax.set_ylim(bottom=0.0)
+    ax.set_title(title or f"{name} against distance")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    return fig
+
+
+def irf_figure(irf, t_s):
+    """Rail point IRF at the middle rail node and receiver vertical-velocity IRFs for an
+    impulse there (thesis Sec. 5.5)."""
+    j = irf.rail_y_m.size // 2
+    h = irf.rail_irf(t_s, [j], [j])[0, 0]
+    g = irf.receiver_velocity_irf(t_s, [j])[:, 2, 0]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True)
+    a1.plot(t_s, h * 1e9, lw=1.0)
+    a1.set_ylabel("rail displacement\n(nm per N s)")
+    a1.set_title(f"IRFs for a unit impulse on the rail at y = {irf.rail_y_m[j]:.2f} m")
+    for i in range(g.shape[0]):
+        a2.plot(t_s, g[i] * 1e9, lw=0.8, label=f"x = {irf.receiver_xy_m[i, 0]:.1f} m")
+    a2.set_xlabel("time (s)")
+    a2.set_ylabel("vertical ground velocity\n(nm/s per N s)")
+    a2.legend(fontsize=7, ncol=3)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    return fig

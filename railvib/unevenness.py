@@ -45,6 +45,8 @@ so the sign only matters for deterministic defects.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -252,3 +254,25 @@ def plot_profile(track_classes=(1, 3, 6), y_m=None, seed: int = 0,
     ax.grid(True, alpha=0.3)
     ax.legend()
     return fig
+
+
+def profile_function(track_class: int, seed: int, y_min_m: float, y_max_m: float,
+                     wavelength_band_m=DEFAULT_WAVELENGTH_BAND_M, n_components: int = 2000,
+                     points_per_wavelength: int = 40):
+    """The profile of :func:`profile` sampled once on ``[y_min_m, y_max_m]`` and returned
+    as a linear interpolant ``r(y)`` (m; 0 outside the interval).
+
+    Spacing = shortest wavelength / ``points_per_wavelength`` (interpolation error
+    about ``(pi / points_per_wavelength)^2 / 2`` of the shortest waves' amplitude:
+    0.3 % for 40), so a time-stepping loop does not re-sum thousands of cosines at every
+    step.
+    """
+    lo = float(min(wavelength_band_m))
+    if not (y_max_m > y_min_m):
+        raise ValueError(f"y_max_m must exceed y_min_m; got [{y_min_m}, {y_max_m}]")
+    if int(points_per_wavelength) < 4:
+        raise ValueError(f"points_per_wavelength must be >= 4; got {points_per_wavelength!r}")
+    n = int(math.ceil((y_max_m - y_min_m) / (lo / int(points_per_wavelength)))) + 1
+    y = np.linspace(float(y_min_m), float(y_max_m), n)
+    r = profile(track_class, y, seed, wavelength_band_m, n_components)
+    return lambda q: np.interp(q, y, r, left=0.0, right=0.0)

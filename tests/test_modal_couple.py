@@ -5,6 +5,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 import assembled as A
 from railvib import modal
@@ -46,7 +47,7 @@ def _lattice(kind="sym", tilt=0.0, nx=3, nxa=2, seed=1):
     return parts
 
 
-def _couple_parts(parts, f_max=None, keep_a=None, keep_b=None):
+def _couple_parts(parts, f_max=None, keep_a=None, keep_b=None, **kw):
     Ka, Ma, Xa, ca, ga = parts["a"]
     Kb, Mb, Xb, cb, gb = parts["b"]
     a = A.modal_set(Ka, Ma, Xa, ca, keep=keep_a, groups={"face": np.arange(3)})
@@ -55,7 +56,7 @@ def _couple_parts(parts, f_max=None, keep_a=None, keep_b=None):
     gb_k = gb if keep_b is None else gb[keep_b]
     Ca, Cb = A.stacked_constraint(ga_k, gb_k)
     f_max = _f_top(a, b) if f_max is None else f_max
-    return a, b, modal.couple(a, b, Ca, Cb, f_max), f_max
+    return a, b, modal.couple(a, b, Ca, Cb, f_max, **kw), f_max
 
 
 def _reference(parts, keep_a=None, keep_b=None):
@@ -315,7 +316,7 @@ def test_fix_dense_constraint_nonsymmetric_keeps_exactly_the_real_modes():
     """Dense (interpolating) C on a diagonally-similar K: the constrained spectrum has complex pairs."""
     K, M, ms, C = _fix_case("diag", "interp")
     with pytest.warns(SpectrumWarning, match="complex"):
-        res = modal.fix(ms, C, 0.8 * ms.freq_hz.max() / modal.BAND_MARGIN)
+        res = modal.fix(ms, C, 0.8 * ms.freq_hz.max() / modal.BAND_MARGIN, complex_pairs="drop")
     lam, X, Y = _eig_complex(K, M, sla.null_space(C))
     n_cplx, worst = _assert_real_modes_match(res, lam, X, Y, 0.8 * ms.freq_hz.max() / modal.BAND_MARGIN)
     print("fix dense C, non-symmetric: complex dropped", n_cplx, "worst rank-one error", worst)
@@ -330,7 +331,7 @@ def test_generic_nonsymmetric_keeps_exactly_the_real_modes():
         _, _, _, imag = A.eig_modes(*parts[key][:2])
         assert imag < 1e-10 * 1e8
     with pytest.warns(SpectrumWarning, match="complex"):
-        a, b, res, f_max = _couple_parts(parts)
+        a, b, res, f_max = _couple_parts(parts, complex_pairs="drop")
     K, M, _, _, g = parts["whole"]
     lam, X, Y = _eig_complex(K, M)
     pos = {v: i for i, v in enumerate(g)}
@@ -465,3 +466,90 @@ def test_bad_input_raises_before_work():
         modal.fix(a, np.full((1, 4), np.nan), 10.0)
     with pytest.raises(TypeError, match="ModalSet"):
         modal.fix(K, C, 10.0)
+
+
+# --------------------------------------------------------------------------- complex pairs, band solver, join
+def test_realify_keeps_the_complex_pairs_as_real_pairs():
+    """Default complex_pairs="realify": the real modes are those of "drop", and each
+    in-band complex pair a +- ib of the reduced problem is kept as two modes at a."""
+    K, M, ms, C = _fix_case("diag", "interp")
+    f_max = 0.8 * ms.freq_hz.max() / modal.BAND_MARGIN
+    with pytest.warns(SpectrumWarning, match="complex"):
+        dropped = modal.fix(ms, C, f_max, complex_pairs="drop")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        kept = modal.fix(ms, C, f_max)
+    lam, _, _ = _eig_complex(K, M, sla.null_space(C))
+    scale = np.abs(lam).max()
+    band = lam.real <= (2 * np.pi * f_max) ** 2
+    cplx = band & (np.abs(lam.imag) > 1e-9 * scale)
+    h = kept.attrs["health"]
+    assert h["n_complex_realified"] == int(cplx.sum()) >= 2 and h["n_complex_dropped"] == 0
+    assert kept.n_modes == dropped.n_modes + int(cplx.sum())
+    w2 = np.sort((2 * np.pi * kept.freq_hz) ** 2)
+    ref = np.sort(np.where(np.abs(lam.real[band]) < 1e-9 * scale, 0.0, lam.real[band]))
+    assert np.allclose(w2, ref, rtol=1e-8, atol=1e-8 * scale)
+    assert np.abs(kept.left.T @ (M @ kept.shapes) - np.eye(kept.n_modes)).max() < 1e-8
+    assert h["max_rel_imag_realified"] == pytest.approx(
+        np.max(np.abs(lam.imag[cplx]) / np.abs(lam.real[cplx])), rel=1e-6)
+
+
+def _random_modal_problem(n=2400, n_c=300, seed=3, skew=0.0):
+    rng = np.random.default_rng(seed)
+    omega2 = np.sort(rng.uniform(0.0, 1.0, n) ** 1.5) * (2 * np.pi * 100.0) ** 2
+    omega2[:6] = 0.0
+    S_r = rng.standard_normal((n_c, n)) / np.sqrt(1.0 + omega2 / omega2.max() * 50)
+    S_l = None if skew == 0 else S_r + skew * rng.standard_normal((n_c, n)) / np.sqrt(1.0 + omega2 / omega2.max() * 50)
+    return omega2, S_r, S_l
+
+
+@pytest.mark.parametrize("skew", [0.0, 0.05])
+def test_band_solver_equals_dense(skew):
+    """The bordered shift-invert band solver gives the dense null-space result (same
+    eigenvalues, same rank-one modal terms) on a problem with 2,400 modes, 300
+    constraints and ~250 constrained modes in the band."""
+    omega2, S_r, S_l = _random_modal_problem(skew=skew)
+    w2_max = (2 * np.pi * 25.0) ** 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        wd, Qd, Ld, hd = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wb, Qb, Lb, hb = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band")
+    assert wd.size == wb.size > 100
+    assert hb["band_solver"].startswith("bordered") and hb["constraint_rank"] == hd["constraint_rank"] == 300
+    el = wd > 0
+    assert np.max(np.abs(wb[el] - wd[el]) / wd[el]) < 1e-9
+    Ld = Qd if Ld is None else Ld
+    Lb = Qb if Lb is None else Lb
+    P_d, P_b = Qd[:, el] @ Ld[:, el].T, Qb[:, el] @ Lb[:, el].T   # spectral projector of the band
+    assert np.abs(P_b - P_d).max() / np.abs(P_d).max() < 1e-8
+    assert hb["orthogonality_error"] < 1e-10 and np.abs(S_r @ Qb).max() < 1e-10 * np.abs(S_r).max()
+
+
+def test_join_equals_couple_then_fix():
+    """join([a, b], [coupling rows; fixing rows]) equals couple (all modes kept) then fix."""
+    parts = _lattice("diag")
+    Ka, Ma, Xa, ca, ga = parts["a"]
+    Kb, Mb, Xb, cb, gb = parts["b"]
+    a = A.modal_set(Ka, Ma, Xa, ca, groups={"face": np.arange(3)})
+    b = A.modal_set(Kb, Mb, Xb, cb, groups={"face": np.arange(3)})
+    Ca, Cb = A.stacked_constraint(ga, gb)
+    f_all = 2 * max(a.freq_hz.max(), b.freq_hz.max())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        coupled = modal.couple(a, b, Ca, Cb, f_all)
+    fixrows = modal.selection_matrix(coupled.ndof, [a.ndof + b.ndof - 1, a.ndof + b.ndof - 2])
+    f_max = 0.5 * min(a.freq_hz.max(), b.freq_hz.max())
+    stepwise = modal.fix(coupled, fixrows, f_max)
+    C = sp.vstack([sp.hstack([sp.csr_matrix(Ca), -sp.csr_matrix(Cb)]), sp.csr_matrix(fixrows)])
+    joined = modal.join([a, b], C, f_max, names=["a", "b"])
+    assert joined.n_modes == stepwise.n_modes > 3
+    el = stepwise.freq_hz > 1e-6
+    assert np.max(np.abs(joined.freq_hz[el] - stepwise.freq_hz[el]) / stepwise.freq_hz[el]) < 1e-9
+    P0 = stepwise.shapes[:, el] @ stepwise.left[:, el].T
+    P1 = joined.shapes[:, el] @ joined.left[:, el].T
+    assert np.abs(P1 - P0).max() / np.abs(P0).max() < 1e-8
+    assert np.array_equal(joined.group("face"), coupled.group("face"))
+    with pytest.raises(ValueError, match="names must be 2 distinct"):
+        modal.join([a, b], C, f_max, names=["a", "a"])
+    with pytest.raises(ValueError, match="columns but the modal set has ndof"):
+        modal.join([a, b], C[:, :-1], f_max)

@@ -76,7 +76,7 @@ def test_youngs_modulus_study_reuses_layer_eigen(workdir):
     res = _run(workdir, "-n", "--", "ground_youngs_modulus")
     jobs = _jobs(res.stdout)
     assert "layer_eigen" not in jobs, jobs
-    assert jobs["scale_layer"] == 9 and jobs["couple_ground"] == 3, jobs
+    assert jobs["scale_layer"] == 9 and jobs["fix_ground"] == 3 and "couple_ground" not in jobs, jobs
 
 
 def test_library_change_reruns_its_stages(workdir):
@@ -88,7 +88,7 @@ def test_library_change_reruns_its_stages(workdir):
     finally:
         lib.write_text(original)
     assert "layer_eigen" not in jobs
-    assert jobs.get("couple_ground") == 1 and jobs.get("scale_layer") == 3, jobs
+    assert jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1 and jobs.get("scale_layer") == 3, jobs
 
 
 def test_bad_config_refused_naming_the_key(workdir):
@@ -96,3 +96,26 @@ def test_bad_config_refused_naming_the_key(workdir):
     res = _run(workdir, "--configfile", "config/config.yaml", "bad.yaml", "-n", "--", "study_mesh_size", check=False)
     assert res.returncode != 0
     assert "mesh_study.poisson_ratio" in res.stdout + res.stderr
+
+
+def test_study_youngs_modulus_end_to_end(workdir):
+    """The users' first command on the tiny ground: four cases, one track, the table and
+    the figures; softer ground gives higher levels (Sec. 7.4.1); a rerun does nothing."""
+    dry = _jobs(_run(workdir, "-n", "--", "study_youngs_modulus").stdout)
+    assert "layer_eigen" not in dry and dry["track_modes"] == 1 and dry["response"] == 4, dry
+    _run(workdir, "-c2", "--", "study_youngs_modulus")
+    table = (workdir / "results" / "studies" / "youngs_modulus" / "indicators.csv").read_text().splitlines()
+    assert table[0] == "case,distance_m,receiver_x_m,direction,ppv_m_s,kbfmax_m_s,vdb_db"
+    rows = [dict(zip(table[0].split(","), line.split(","))) for line in table[1:]]
+    assert {r["case"] for r in rows} == {"softer", "reference", "stiffer", "stiffest"}
+    assert len(rows) == 4 * 5 * 3
+    for stem in ("fig7-27_kbfmax_distance", "fig7-28_ppv_distance"):
+        for ext in ("png", "pdf"):
+            assert (workdir / "results" / "figures" / f"{stem}.{ext}").stat().st_size > 1000
+
+    def level(case, key="kbfmax_m_s"):
+        return sum(float(r[key]) for r in rows if r["case"] == case and r["direction"] == "z")
+
+    assert level("softer") > level("stiffest")
+    res = _run(workdir, "-n", "--", "study_youngs_modulus")
+    assert "Nothing to be done" in res.stdout + res.stderr

@@ -85,3 +85,38 @@ def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int 
     return ModalSet(freq_hz=freq, shapes=res.vectors, coords=dofs.coords[dofs.kept],
                     component=np.minimum(dofs.component[dofs.kept], 2), groups=dofs.groups,
                     mass_kg=dofs.mass_kg, attrs=attrs)
+
+
+def rail_static_flexibility(track) -> np.ndarray:
+    """Static flexibility of the vertical rail DOFs of the full FE track, m/N.
+
+    ``F[i, j]`` = vertical rail displacement at node i per unit vertical force at node j
+    (group "rail" order; the clamped end nodes give zero rows and columns), from one
+    sparse LU of the constrained stiffness. With the kept modes' part subtracted
+    (:func:`rail_residual_flexibility`) it is the static correction for the truncated
+    track modes (residual flexibility of free-interface component-mode synthesis,
+    MacNeal 1971): the rail-pad and local rail compliance that modes to a few tens of
+    Hz cannot carry.
+    """
+    import scipy.sparse.linalg as spla
+
+    spec = TrackSpec.from_config(track)
+    K, _, dofs = assemble_track(spec)
+    tk = dofs.T[dofs.kept].tocsr()
+    rail = np.asarray(dofs.groups["rail"])
+    B = tk[rail]                                  # (n_rail, n_q): rail DOFs from q
+    lu = spla.splu(K.tocsc(), permc_spec="COLAMD")
+    X = lu.solve(np.ascontiguousarray(B.T.toarray()))
+    F = np.asarray(B @ X)
+    return 0.5 * (F + F.T)
+
+
+def rail_residual_flexibility(modes: ModalSet, flexibility: np.ndarray) -> np.ndarray:
+    """``F - Phi_rail Omega^-2 Phi_rail^T``: the rail flexibility the kept modes miss, m/N."""
+    rail = modes.group("rail")
+    phi = modes.shapes[rail]
+    w2 = (2 * np.pi * modes.freq_hz) ** 2
+    if np.any(w2 <= 0):
+        raise ValueError("the track modes contain rigid-body modes; the residual flexibility needs a fixed track")
+    R = np.asarray(flexibility, float) - (phi / w2) @ phi.T
+    return 0.5 * (R + R.T)

@@ -20,6 +20,7 @@ wildcard_constraints:
     layer=naming.LAYER_ID_RE,
     ground=r"g[0-9a-f]{10}",
     track=r"t[0-9a-f]{10}",
+    system=r"s[0-9a-f]{10}",
     beta=r"[0-9]+(\.[0-9]+)?",
     i=r"[1-9][0-9]*",
 
@@ -73,12 +74,42 @@ FIGURES = {
 }
 
 
+# The thesis' figures of KB_F,max and PPV against distance, (KB_F,max, PPV) per study,
+# from their captions (thesis.txt: Figure 7-1 is PPV and 7-2 KB_F,max; from 7-7 on the
+# KB_F,max figure comes first; 7-9/7-10 repeat 7-7/7-8 by axle load, 7-13 and 7-16 are
+# the unevenness profiles and spectra).
+DISTANCE_FIGURES = {
+    "reference": ("7-2", "7-1"), "vehicle_type": ("7-7", "7-8"), "vehicle_speed": ("7-11", "7-12"),
+    "rail_unevenness": ("7-14", "7-15"), "rail_profile": ("7-17", "7-18"),
+    "rail_pad_stiffness": ("7-19", "7-20"), "sleeper_spacing": ("7-21", "7-22"),
+    "track_stiffness": ("7-23", "7-24"), "embankment": ("7-25", "7-26"), "youngs_modulus": ("7-27", "7-28"),
+    "poisson_ratio": ("7-29", "7-30"), "density": ("7-31", "7-32"), "damping_ratio": ("7-33", "7-34"),
+    "under_sleeper_pad": ("8-1", "8-2"), "under_ballast_mat": ("8-3", "8-4"), "trench": ("8-5", "8-6"),
+}
+
+
+def distance_figures(study):
+    """Figure stems (KB_F,max, PPV) of a study whose figures are indicators against distance."""
+    if study not in DISTANCE_FIGURES:
+        return []
+    kb, ppv = DISTANCE_FIGURES[study]
+    return [f"fig{kb}_kbfmax_distance", f"fig{ppv}_ppv_distance"]
+
+
 def study_targets(study):
-    if study not in FIGURES:
-        return [ground_file(study, case) for st, case in rvconfig.study_cases(config) if st == study]
     """Files a study target produces: its figures (PNG and PDF) and its table."""
-    figs = [f"results/figures/{name}.{ext}" for name in FIGURES[study] for ext in ("png", "pdf")]
-    return figs + [f"results/studies/{study}/table.csv"]
+    if study == "mesh_size":
+        figs = [f"results/figures/{name}.{ext}" for name in FIGURES[study] for ext in ("png", "pdf")]
+        return figs + [f"results/studies/{study}/table.csv"]
+    if study not in config["studies"]:
+        raise ValueError(f"unknown study {study!r}; the config defines {sorted(config['studies'])}")
+    figs = [f"results/figures/{name}.{ext}" for name in distance_figures(study) for ext in ("png", "pdf")]
+    return figs + [f"results/studies/{study}/indicators.csv"]
+
+
+def study_grounds(study):
+    """The finished grounds of a study's cases (ground chain only)."""
+    return [ground_file(study, case) for st, case in rvconfig.study_cases(config) if st == study]
 
 
 # ------------------------------------------------------------------ ground chain (Sec. 5.4)
@@ -266,3 +297,82 @@ def track_of(study, case):
 def track_file(study, case):
     key = track_of(study, case)
     return f"results/track/{key}/damped_beta{naming.fmt(TRACKS[key]['beta_s'])}.h5"
+
+
+# ------------------------------------------------------------------ track-ground system and response (Sec. 5.4-5.6)
+SYSTEM_CODE = code_hash("system", "modal", "modalset", "h5io")
+RESPONSE_CODE = code_hash("response", "system", "vehicle", "contact", "unevenness", "h5io")
+INDICATOR_CODE = code_hash("indicators", "results", "response")
+
+
+def _content_key(prefix, obj):
+    import json
+
+    return prefix + hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:10]
+
+
+def _build_run_registry():
+    """Every (study, case) -> its coupled system and its train run, keyed by content.
+
+    A system is the (absorbing ground, damped track) pair plus the coupling settings; a
+    run is a system plus the train, speed, unevenness, time step, duration and contact.
+    Studies that share a case (every study's `reference`) share its files.
+    """
+    systems, runs, of_case = {}, {}, {}
+    gm = config["ground_mesh"]
+    for study, case in rvconfig.study_cases(config):
+        if study in ("mesh_size",) or not config["studies"][study].get("cases"):
+            continue
+        g = ground_of(study, case)
+        ground = f"results/ground/{g}/absorbing_beta{naming.fmt(GROUNDS[g]['beta'])}.h5"
+        tk = track_of(study, case)
+        system = dict(ground=ground, track=track_file(study, case),
+                      rail_flexibility=f"results/track/{tk}/rail_flexibility.h5",
+                      f_max_hz=float(gm["f_max_hz"]["track_ground_coupling"]),
+                      constraint_spacing_m=gm.get("constraint_spacing_m"))
+        skey = _content_key("s", system)
+        systems.setdefault(skey, system)
+        cc = rvconfig.case_config(config, study, case)["case"]
+        # unevenness shorter than speed / f_band excites frequencies above the coupled
+        # model's band, where the truncated modal rail is rigid (measured on the default
+        # preset with 0.15 m waves: 24 % of the contact samples lost contact, 1 MN peaks)
+        unev = dict(cc["unevenness"])
+        unev["wavelength_min_m"] = max(float(unev["wavelength_min_m"]),
+                                       float(cc["speed_m_s"]) / float(gm["f_max_hz"]["track_ground_coupling"]))
+        run = dict(system=skey, train=cc["train"], speed_m_s=float(cc["speed_m_s"]),
+                   unevenness=unev, time=dict(config["time"]), contact=dict(config["contact"]),
+                   run_in_m=float(config.get("response", {}).get("run_in_m", 10.0)))
+        rkey = _content_key("r", run)
+        runs.setdefault(rkey, run)
+        of_case[(study, case)] = rkey
+    return systems, runs, of_case
+
+
+SYSTEMS, RUNS, RUN_OF_CASE = _build_run_registry()
+
+
+def system_entry(key):
+    try:
+        return SYSTEMS[key]
+    except KeyError:
+        raise ValueError(f"unknown track-ground system {key!r}; the config defines {sorted(SYSTEMS)}") from None
+
+
+def run_entry(key):
+    try:
+        return RUNS[key]
+    except KeyError:
+        raise ValueError(f"unknown train run {key!r}; the config defines {sorted(RUNS)}") from None
+
+
+def run_indicator_file(study, case):
+    cc = rvconfig.case_config(config, study, case)["case"]
+    if cc.get("trench"):
+        raise ValueError(f"studies.{study}.cases.{case}: a trench "
+                         "needs the trench ground of Sec. 8.3 (layer 1 split around the trench), which the "
+                         "ground chain does not build yet; the response would silently ignore the trench")
+    return f"results/response/{RUN_OF_CASE[(study, case)]}_indicators.csv"
+
+
+def study_cases_of(study):
+    return [c for s, c in rvconfig.study_cases(config) if s == study]

@@ -23,7 +23,10 @@ rule scale_layer:
 
 
 rule couple_ground:
-    """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces."""
+    """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces, free ground modes
+    to ground_mesh.f_max_hz.ground_coupling (a result of its own: fix_ground imposes the
+    coupling and fixing rows together on the layers, which equals fixing this set had
+    it kept every mode)."""
     input:
         ground_layers,
     output:
@@ -31,8 +34,7 @@ rule couple_ground:
     log:
         "logs/couple_ground/{ground}.log",
     params:
-        f_max_hz=None if enrichment_on() else config["ground_mesh"]["f_max_hz"]["ground_coupling"],
-        f_max_intermediate_hz=None if enrichment_on() else config["ground_mesh"]["f_max_hz"]["other_layers"],
+        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
         constraint_spacing_m=config["ground_mesh"].get("constraint_spacing_m"),
         code=GROUND_CODE,
     threads: solver_threads()
@@ -43,9 +45,11 @@ rule couple_ground:
 
 
 rule fix_ground:
-    """Sec. 3.8, Figure 5-10: y = 0 and y = L_y fixed, u_x = 0 on the symmetry plane x = 0."""
+    """Sec. 3.8, Figure 5-10: y = 0 and y = L_y fixed, u_x = 0 on the symmetry plane x = 0,
+    imposed with the interface coupling in one reduction of the layer modes
+    (railvib.ground.fixed_ground)."""
     input:
-        "results/ground/{ground}/coupled.h5",
+        ground_layers,
     output:
         "results/ground/{ground}/fixed.h5",
     log:

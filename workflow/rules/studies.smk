@@ -33,19 +33,85 @@ rule study_mesh_size:
 
 
 rule ground_reference:
-    """Target: the reference ground of Table 7-3, through the whole chain of Sec. 5.4."""
+    """Target: the reference ground of Table 7-3, through the whole chain of Sec. 5.4,
+    and its free coupled modes (Figure 5-9)."""
     input:
         ground_file("reference", "reference"),
+        f"results/ground/{ground_of('reference', 'reference')}/coupled.h5",
 
 
 rule ground_youngs_modulus:
     """Target: the four grounds of Table 7-13 (Sec. 7.4.1), by scaling the reference
     layer analyses (no new eigen-analysis)."""
     input:
-        study_targets("youngs_modulus"),
+        study_grounds("youngs_modulus"),
 
 
 rule track_reference:
     """Target: the reference track of Tables 7-1 and 7-2, damped (Sec. 5.3)."""
     input:
         track_file("reference", "reference"),
+
+
+rule study_indicators:
+    """A Chapter 7/8 study: the indicators of every case in one tidy table and the
+    thesis' figures of KB_F,max and PPV (vertical) against distance."""
+    input:
+        lambda wc: [run_indicator_file(wc.study, c) for c in study_cases_of(wc.study)],
+    output:
+        table="results/studies/{study}/indicators.csv",
+    log:
+        "logs/study_indicators/{study}.log",
+    params:
+        cases=lambda wc: study_cases_of(wc.study),
+        code=code_hash("results"),
+    wildcard_constraints:
+        study="(?!mesh_size)[a-z0-9_]+",
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/study_indicators.py"
+
+
+# One plotting rule per study with distance figures (their file names carry the
+# thesis' figure numbers, not the study name).
+for _study in [s for s in config["studies"] if distance_figures(s)]:
+    _kb, _ppv = distance_figures(_study)
+
+    rule:
+        """Figures KB_F,max and PPV against distance from the track centre for every case
+        of a study (thesis Figs. 7-1/7-2, 7-27/7-28, ...), vertical component."""
+        name:
+            f"plot_{_study}"
+        input:
+            table=f"results/studies/{_study}/indicators.csv",
+        output:
+            kb_png=report(f"results/figures/{_kb}.png", caption="../report/distance.rst",
+                          category="Parametric studies (Ch. 7, 8)"),
+            kb_pdf=f"results/figures/{_kb}.pdf",
+            ppv_png=report(f"results/figures/{_ppv}.png", caption="../report/distance.rst",
+                           category="Parametric studies (Ch. 7, 8)"),
+            ppv_pdf=f"results/figures/{_ppv}.pdf",
+        log:
+            f"logs/plot_study/{_study}.log",
+        params:
+            title=config["studies"][_study].get("description", _study),
+            figures=list(DISTANCE_FIGURES[_study]),
+            code=code_hash("plotting", "results"),
+        conda:
+            "../envs/railvib.yaml"
+        script:
+            "../scripts/plot_study_distance.py"
+
+
+rule study_youngs_modulus:
+    """Target: Sec. 7.4.1, Table 7-13: all ground layers' Young's modulus x 0.8, 1.0,
+    1.2, 1.5 with the reference train (Figs. 7-27, 7-28 and the indicators table)."""
+    input:
+        study_targets("youngs_modulus"),
+
+
+rule study_reference:
+    """Target: Sec. 7.1, the reference case (Figs. 7-1, 7-2)."""
+    input:
+        study_targets("reference"),

@@ -42,3 +42,22 @@ rule damp_track:
         "../envs/railvib.yaml"
     script:
         "../scripts/damp_track.py"
+
+
+rule rail_flexibility:
+    """Static flexibility of the rail nodes of the full FE track (one sparse LU): with
+    the kept modes' part subtracted it is the residual (static) correction for the
+    truncated track modes used by the response (railvib.track.modes)."""
+    input:
+        "results/track/{track}/modes.h5",
+    output:
+        "results/track/{track}/rail_flexibility.h5",
+    log:
+        "logs/rail_flexibility/{track}.log",
+    params:
+        inputs=lambda wc: track_entry(wc.track)["inputs"],
+        code=TRACK_CODE,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/rail_flexibility.py"

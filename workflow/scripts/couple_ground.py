@@ -10,7 +10,6 @@ log = setup_logging(sm.log[0])
 p = dict(sm.params)
 with threadpool_limits(limits=sm.threads):
     ground = couple_layers([ModalSet.load(f) for f in sm.input], f_max_hz=p["f_max_hz"],
-                           f_max_intermediate_hz=p["f_max_intermediate_hz"],
                            constraint_spacing_m=p["constraint_spacing_m"], progress=log.info)
 section = {k: v for k, v in p.items() if k != "code"}
 with_provenance(ground, "couple_ground", section, p["code"], inputs=list(sm.input)).save(sm.output[0])

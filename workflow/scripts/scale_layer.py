@@ -8,5 +8,5 @@ log = setup_logging(sm.log[0])
 p = sm.params.scaling
 layer = scaled_layer(ModalSet.load(sm.input[0]), **p)
 with_provenance(layer, "scale_layer", p, sm.params.code, base=sm.input[0]).save(sm.output[0])
-log.info("%s: E x %.4g, rho x %.4g, %d modes <= %g Hz", p["name"], p["E_ratio"], p["rho_ratio"],
-         layer.n_modes, p["f_max_hz"])
+log.info("%s: E x %.4g, rho x %.4g, %d modes kept (cut-off %s Hz; None: all, an enriched basis)",
+         p["name"], p["E_ratio"], p["rho_ratio"], layer.n_modes, p["f_max_hz"])

@@ -1,0 +1,93 @@
+"""Indicator tables of train passages (thesis Sec. 2.5, Ch. 7): one row per receiver and direction.
+
+Columns (SI units in the names): ``distance_m`` (the configured receiver distance from
+the track centre), ``receiver_x_m`` (x of the ground DOF used; the FD surface DOFs are
+staggered), ``direction`` (x lateral, y along the track, z vertical), ``ppv_m_s``
+(peak particle velocity), ``kbfmax_m_s`` (DIN 4150-2 KB_F,max, the maximum of the
+running RMS of the KB-weighted velocity, tau 0.125 s), ``vdb_db`` (velocity level re
+the configured v_ref, maximum running RMS over averaging_s). Velocities are low-pass
+filtered first as the thesis does (Sec. 5.6: 4th-order Butterworth; cut-off from config).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from railvib import indicators
+
+__all__ = ["COLUMNS", "indicator_rows", "write_rows", "read_rows"]
+
+COLUMNS = ("case", "distance_m", "receiver_x_m", "direction", "ppv_m_s", "kbfmax_m_s", "vdb_db")
+DIRECTIONS = ("x", "y", "z")
+
+
+def _lowpass(v: np.ndarray, fs: float, order: int, f_hz: float) -> np.ndarray:
+    from scipy import signal
+
+    if f_hz is None or f_hz >= 0.5 * fs:
+        return v
+    sos = signal.butter(int(order), float(f_hz), btype="low", fs=fs, output="sos")
+    return signal.sosfilt(sos, v, axis=-1)
+
+
+def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, receiver_x_m, settings: dict,
+                   case: str = "") -> list[dict]:
+    """Indicator rows of one passage.
+
+    Parameters
+    ----------
+    velocity_m_s : (n_receivers, 3, n_t) m/s
+    fs_hz : sampling rate, Hz
+    distances_m, receiver_x_m : (n_receivers,) m
+    settings : the config ``indicators`` section (kb_f: highpass_f0_hz, tau_s,
+        lowpass_order, lowpass_hz; vdb: v_ref_m_s, averaging_s)
+    case : case label written in the ``case`` column
+    """
+    v = np.asarray(velocity_m_s, float)
+    if v.ndim != 3 or v.shape[1] != 3:
+        raise ValueError(f"velocity_m_s must have shape (n_receivers, 3, n_t); got {v.shape}")
+    kb, vd = settings["kb_f"], settings["vdb"]
+    v = _lowpass(v, fs_hz, kb.get("lowpass_order", 4), kb.get("lowpass_hz"))
+    rows = []
+    for i, d in enumerate(distances_m):
+        for c, name in enumerate(DIRECTIONS):
+            s = v[i, c]
+            rows.append({"case": case, "distance_m": float(d), "receiver_x_m": float(receiver_x_m[i]),
+                         "direction": name, "ppv_m_s": float(indicators.ppv(s)),
+                         "kbfmax_m_s": float(indicators.kb_f_max(s, fs_hz, tau_s=kb["tau_s"],
+                                                                 f0_hz=kb["highpass_f0_hz"])),
+                         "vdb_db": float(indicators.vdb(s, fs_hz, v_ref=vd["v_ref_m_s"],
+                                                        averaging_s=vd["averaging_s"]))})
+    return rows
+
+
+def write_rows(rows: list[dict], path=None) -> str:
+    """CSV text of the rows (columns :data:`COLUMNS`); written atomically to ``path`` if given."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    text = buf.getvalue()
+    if path is not None:
+        import os
+
+        tmp = f"{path}.tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    return text
+
+
+def read_rows(path) -> list[dict]:
+    """Rows of a CSV written by :func:`write_rows` (numbers as float)."""
+    with open(path) as fh:
+        out = []
+        for r in csv.DictReader(fh):
+            for k in ("distance_m", "receiver_x_m", "ppv_m_s", "kbfmax_m_s", "vdb_db"):
+                r[k] = float(r[k])
+            out.append(r)
+    return out

@@ -1,0 +1,66 @@
+"""Physical sense of the main job's results on the default config (issue: "the results
+must be physically sensible and say so in a test").
+
+Reads ``results/studies/youngs_modulus/indicators.csv`` and the reference response
+written by ``snakemake -c2 study_youngs_modulus``; `.ci/run` runs that job before the
+tests. Skipped when the results are absent (a fresh clone before the main job).
+"""
+
+import glob
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from railvib import indicators, vehicle
+from railvib.response import Response
+from railvib.results import read_rows
+
+REPO = Path(__file__).resolve().parents[1]
+TABLE = REPO / "results" / "studies" / "youngs_modulus" / "indicators.csv"
+pytestmark = pytest.mark.skipif(not TABLE.exists(), reason="run `snakemake -c2 study_youngs_modulus` first")
+
+
+def _rows():
+    return read_rows(TABLE)
+
+
+def _level(rows, case, key, near):
+    sel = [r[key] for r in rows if r["case"] == case and r["direction"] == "z"
+           and ((r["distance_m"] <= 9) if near else (r["distance_m"] >= 15))]
+    return float(np.mean(sel))
+
+
+def test_levels_decay_with_distance_on_average():
+    rows = _rows()
+    for case in ("softer", "reference", "stiffer", "stiffest"):
+        for key in ("ppv_m_s", "kbfmax_m_s"):
+            assert _level(rows, case, key, near=True) > _level(rows, case, key, near=False), (case, key)
+
+
+def test_softer_ground_gives_higher_levels():
+    """Sec. 7.4.1: the stiffer the ground the lower the levels (compared over all distances)."""
+    rows = _rows()
+    mean = {c: np.mean([r["kbfmax_m_s"] for r in rows if r["case"] == c and r["direction"] == "z"])
+            for c in ("softer", "reference", "stiffer", "stiffest")}
+    assert mean["softer"] > mean["stiffer"] > mean["stiffest"]
+    assert mean["reference"] > mean["stiffer"]
+
+
+def test_dominant_frequency_is_the_bogie_axle_passing_frequency():
+    """Secs. 6.1.2 and 6.2.2 find Thalys' ground response dominated by the quasi-static
+    axle-passing excitation (15-35 Hz at about 300 km/h); at the reference speed the
+    same mechanism puts the vertical velocity peak at speed / bogie axle spacing."""
+    thalys = vehicle.train("thalys")
+    spacing = float(np.min(np.diff(thalys.axle_positions_m)[np.diff(thalys.axle_positions_m) > 0.5]))
+    f_axle = (100.0 / 3.6) / spacing
+    hits = 0
+    files = sorted(glob.glob(str(REPO / "results" / "response" / "r*.h5")))
+    assert files
+    for f in files:
+        r = Response.load(f)
+        fr, V = indicators.velocity_spectrum(r.receiver_velocity_m_s[0, 2], r.sampling_rate_hz)
+        band = (fr > 2.0) & (fr < 80.0)
+        peak = fr[band][np.argmax(V[band])]
+        hits += abs(peak / f_axle - 1) < 0.15
+    assert hits == len(files), (f_axle, hits, len(files))

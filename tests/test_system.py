@@ -1,0 +1,82 @@
+"""Track-ground interface rows (railvib.system.track_ground_constraints) and ModalIRF."""
+
+import numpy as np
+import pytest
+
+from railvib import modal
+from railvib.modalset import ModalSet
+from railvib.system import ModalIRF, modal_irf, track_ground_constraints
+
+
+def _set(coords, comp, groups):
+    n = len(comp)
+    return ModalSet(freq_hz=[1.0], shapes=np.ones((n, 1)), coords=coords, component=comp, groups=groups)
+
+
+def _track_and_ground():
+    xs, ys = np.linspace(0.0, 3.1, 8), np.linspace(0.0, 20.0, 41)
+    X, Y = np.meshgrid(xs, ys, indexing="xy")
+    pts = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    t_coords = np.repeat(pts, 3, axis=0)
+    t_comp = np.tile([0, 1, 2], pts.shape[0])
+    track = _set(t_coords, t_comp, {"interface": np.arange(t_comp.size)})
+    g = []   # staggered surface DOFs of a 1 m FD grid: x at half cells, z at nodes, ...
+    for c, (ox, oy) in enumerate([(0.5, 0.0), (0.0, 0.5), (0.0, 0.0)]):
+        for x in np.arange(ox, 25.0, 1.0):
+            for y in np.arange(oy, 20.01, 1.0):
+                g.append((x, y, 0.0, c))
+    g = np.array(g)
+    ground = _set(g[:, :3], g[:, 3].astype(int), {"track_interface": np.flatnonzero(g[:, 0] <= 8.7)})
+    return track, ground
+
+
+def test_interpolation_is_exact_for_linear_fields():
+    track, ground = _track_and_ground()
+    Cg, Ct = track_ground_constraints(ground, track, constraint_spacing_m=None)
+    gi = Cg.indices
+    assert np.all(ground.coords[gi, 0] <= 3.1 + 1e-9)           # only points under the footprint
+    assert Cg.shape[0] == np.count_nonzero(ground.coords[ground.group("track_interface"), 0] <= 3.1)
+    field = lambda p, c: 1e-3 * (1 + 2 * p[:, 0] - 0.3 * p[:, 1] + c)  # noqa: E731
+    u_t = field(track.coords, track.component)
+    assert np.allclose(Ct @ u_t, field(ground.coords[gi], ground.component[gi]), rtol=1e-12)
+    assert np.allclose(np.asarray(Ct.sum(axis=1)).ravel(), 1.0)
+
+
+def test_reduced_point_set_and_errors():
+    track, ground = _track_and_ground()
+    Cg_all, _ = track_ground_constraints(ground, track, constraint_spacing_m=None)
+    Cg, Ct = track_ground_constraints(ground, track, constraint_spacing_m=3.0)
+    assert 0 < Cg.shape[0] < Cg_all.shape[0] / 3
+    for c in range(3):
+        assert np.count_nonzero(ground.component[Cg.indices] == c) > 0
+    broken = track.replace(groups={"interface": track.group("interface")[3:]})
+    with pytest.raises(ValueError, match="not a full .x, y. grid"):
+        track_ground_constraints(ground, broken, constraint_spacing_m=3.0)
+
+
+def test_modal_irf_matches_impulse_response(tmp_path):
+    """ModalIRF rows reproduce railvib.irf.impulse_response of the damped set; save/load."""
+    from railvib import irf as irfmod
+
+    rng = np.random.default_rng(0)
+    n = 12
+    K = np.diag(rng.uniform(1e6, 5e6, n)) + 1e5
+    K = 0.5 * (K + K.T)
+    M = np.eye(n) * 50.0
+    w2, phi = np.linalg.eigh(K / 50.0)
+    coords = np.column_stack([np.zeros(n), np.arange(n, dtype=float), np.zeros(n)])
+    comp = np.array([2] * 6 + [0, 1, 2, 0, 1, 2])
+    ms = ModalSet(freq_hz=np.sqrt(w2) / (2 * np.pi), shapes=phi / np.sqrt(50.0), coords=coords, component=comp,
+                  groups={"track:rail": np.arange(6)[::-1], "ground:receivers": np.arange(6, 12)})
+    dms = modal.damp(ms, 1e-3)
+    irf = modal_irf(dms)
+    assert np.all(np.diff(irf.rail_y_m) > 0)
+    t = np.linspace(0, 0.05, 51)
+    ref = irfmod.impulse_response(dms, [0, 1], [2], t)
+    assert np.allclose(irf.rail_irf(t, [0, 1], [2]), ref, rtol=1e-12, atol=1e-14 * np.abs(ref).max())
+    vref = irfmod.velocity_impulse_response(dms, [8, 11], [2], t)
+    got = irf.receiver_velocity_irf(t, [2])
+    assert np.allclose(got[[0, 1], [2, 2], 0], vref[:, 0], atol=1e-12 * np.abs(vref).max())
+    irf.save(tmp_path / "irf.h5")
+    back = ModalIRF.load(tmp_path / "irf.h5")
+    assert np.array_equal(back.rail_u, irf.rail_u)

@@ -1,0 +1,83 @@
+# Track-ground coupling, IRFs, the train passage and its indicators (Sec. 5.4-5.6, 2.5).
+# A system is keyed by its ground and track files and the coupling settings, a run by
+# its system, train, speed, unevenness, time and contact (common.smk: SYSTEMS, RUNS).
+
+
+rule couple_track:
+    """Sec. 5.4, Figure 5-13: the damped track coupled to the damped, absorbing ground
+    in modal state coordinates (displacement and velocity rows)."""
+    input:
+        ground=lambda wc: system_entry(wc.system)["ground"],
+        track=lambda wc: system_entry(wc.system)["track"],
+    output:
+        "results/system/{system}/coupled.h5",
+    log:
+        "logs/couple_track/{system}.log",
+    params:
+        f_max_hz=lambda wc: system_entry(wc.system)["f_max_hz"],
+        constraint_spacing_m=lambda wc: system_entry(wc.system)["constraint_spacing_m"],
+        code=SYSTEM_CODE,
+    threads: solver_threads()
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/couple_track.py"
+
+
+rule irf:
+    """Sec. 5.5: impulse response functions between the rail nodes (vertical) and from
+    the rail nodes to the receivers (x, y, z), in modal form; sampled IRFs plotted."""
+    input:
+        coupled="results/system/{system}/coupled.h5",
+        rail=lambda wc: system_entry(wc.system)["rail_flexibility"],
+    output:
+        irf="results/system/{system}/irf.h5",
+        fig=report("results/system/{system}/irf.png", caption="../report/irf.rst", category="IRFs (Sec. 5.5)"),
+    log:
+        "logs/irf/{system}.log",
+    params:
+        code=SYSTEM_CODE,
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/irf.py"
+
+
+rule response:
+    """Sec. 5.6: the train rolls over the uneven rail (Hertz contact, implicit per step);
+    rail, wheel and ground responses advanced exactly in modal coordinates."""
+    input:
+        lambda wc: f"results/system/{run_entry(wc.run)['system']}/irf.h5",
+    output:
+        "results/response/{run}.h5",
+    log:
+        "logs/response/{run}.log",
+    params:
+        run=lambda wc: run_entry(wc.run),
+        code=RESPONSE_CODE,
+    wildcard_constraints:
+        run=r"r[0-9a-f]{10}",
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/response.py"
+
+
+rule indicators:
+    """Sec. 2.5: PPV, KB_F,max and VdB of every receiver and direction."""
+    input:
+        "results/response/{run}.h5",
+    output:
+        "results/response/{run}_indicators.csv",
+    log:
+        "logs/indicators/{run}.log",
+    params:
+        settings=config["indicators"],
+        distances_m=config["receivers"]["distances_m"],
+        code=INDICATOR_CODE,
+    wildcard_constraints:
+        run=r"r[0-9a-f]{10}",
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/indicators.py"
