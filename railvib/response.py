@@ -252,8 +252,22 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
     x = np.zeros((n_ax, 6))
     gam = G2[:, 2]                      # wheel displacement per unit force change
     eta = np.zeros(lam.size, complex)
-    hist = np.empty((n_t, lam.size), complex)
-    hist[0] = eta
+    # receiver velocities from the modal states in blocks of steps (memory O(block x modes))
+    V = irf.receiver_u * lam                                       # (n_rec, 3, n_modes)
+    vel = np.empty(V.shape[:2] + (n_t,))
+    block = 2048
+    buf = np.empty((block, lam.size), complex)
+    hist = np.empty((n_t, lam.size), complex) if keep_modal_history else None
+
+    def store(k, state):
+        buf[k % block] = state
+        if hist is not None:
+            hist[k] = state
+        if k % block == block - 1 or k == n_t - 1:
+            k0 = k - k % block
+            vel[:, :, k0:k + 1] = 2.0 * np.real(np.einsum("rcm,tm->rct", V, buf[:k - k0 + 1]))
+
+    store(0, eta)
     out_F = np.empty((n_ax, n_t))
     out_uw = np.zeros((n_ax, n_t))
     out_ur = np.zeros((n_ax, n_t))
@@ -321,12 +335,10 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
         out_uw[:, n + 1] = x[:, 2]
         out_F[:, n + 1] = F
         g_prev = g_new
-        hist[n + 1] = eta
+        store(n + 1, eta)
         if n + 1 in marks:
             say(f"step {n + 1}/{n_t - 1} (t = {t[n + 1]:.2f} s): {act.size} wheels on the model, "
                 f"max contact force {F.max() / 1e3:.1f} kN, {time.perf_counter() - t0:.1f} s")
-    V = irf.receiver_u * lam                                       # (n_rec, 3, n)
-    vel = 2.0 * np.real(np.einsum("rcm,tm->rct", V, hist))
     health = {"steps": int(n_t - 1), "contact_omega_h": omega_h, "newton_iterations_max": int(iters_max),
               "newton_iterations_mean": float(iters_total / max(n_t - 1, 1)),
               "contact_loss_samples": int(lost), "seconds": float(time.perf_counter() - t0),
