@@ -1,8 +1,8 @@
 """Indicator tables of train passages (thesis Sec. 2.5, Ch. 7): one row per receiver and direction.
 
 Columns (SI units in the names): ``distance_m`` (the configured receiver distance from
-the track centre), ``receiver_x_m`` (x of the ground DOF used; the FD surface DOFs are
-staggered), ``direction`` (x lateral, y along the track, z vertical), ``ppv_m_s``
+the track centre; the ground DOF used is the nearest surface DOF of each component, the
+FD grid being staggered: its x is in the response file's ``receiver_xy_m``), ``direction`` (x lateral, y along the track, z vertical), ``ppv_m_s``
 (peak particle velocity), ``kbfmax_m_s`` (DIN 4150-2 KB_F,max, the maximum of the
 running RMS of the KB-weighted velocity, tau 0.125 s), ``vdb_db`` (velocity level re
 the configured v_ref, maximum running RMS over averaging_s). Velocities are low-pass
@@ -20,7 +20,7 @@ from railvib import indicators
 
 __all__ = ["COLUMNS", "indicator_rows", "write_rows", "read_rows"]
 
-COLUMNS = ("case", "distance_m", "receiver_x_m", "direction", "ppv_m_s", "kbfmax_m_s", "vdb_db")
+COLUMNS = ("case", "distance_m", "direction", "ppv_m_s", "kbfmax_m_s", "vdb_db")
 DIRECTIONS = ("x", "y", "z")
 
 
@@ -33,7 +33,7 @@ def _lowpass(v: np.ndarray, fs: float, order: int, f_hz: float) -> np.ndarray:
     return signal.sosfilt(sos, v, axis=-1)
 
 
-def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, receiver_x_m, settings: dict,
+def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, settings: dict,
                    case: str = "") -> list[dict]:
     """Indicator rows of one passage.
 
@@ -41,7 +41,7 @@ def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, receiver
     ----------
     velocity_m_s : (n_receivers, 3, n_t) m/s
     fs_hz : sampling rate, Hz
-    distances_m, receiver_x_m : (n_receivers,) m
+    distances_m : (n_receivers,) m
     settings : the config ``indicators`` section (kb_f: highpass_f0_hz, tau_s,
         lowpass_order, lowpass_hz; vdb: v_ref_m_s, averaging_s)
     case : case label written in the ``case`` column
@@ -55,8 +55,7 @@ def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, receiver
     for i, d in enumerate(distances_m):
         for c, name in enumerate(DIRECTIONS):
             s = v[i, c]
-            rows.append({"case": case, "distance_m": float(d), "receiver_x_m": float(receiver_x_m[i]),
-                         "direction": name, "ppv_m_s": float(indicators.ppv(s)),
+            rows.append({"case": case, "distance_m": float(d), "direction": name, "ppv_m_s": float(indicators.ppv(s)),
                          "kbfmax_m_s": float(indicators.kb_f_max(s, fs_hz, tau_s=kb["tau_s"],
                                                                  f0_hz=kb["highpass_f0_hz"])),
                          "vdb_db": float(indicators.vdb(s, fs_hz, v_ref=vd["v_ref_m_s"],
@@ -87,7 +86,7 @@ def read_rows(path) -> list[dict]:
     with open(path) as fh:
         out = []
         for r in csv.DictReader(fh):
-            for k in ("distance_m", "receiver_x_m", "ppv_m_s", "kbfmax_m_s", "vdb_db"):
+            for k in ("distance_m", "ppv_m_s", "kbfmax_m_s", "vdb_db"):
                 r[k] = float(r[k])
             out.append(r)
     return out

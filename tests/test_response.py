@@ -193,8 +193,7 @@ def test_uneven_rail_and_indicator_rows(tmp_path):
     assert np.array_equal(back.contact_force_n, res.contact_force_n)
     settings = {"kb_f": {"highpass_f0_hz": 5.6, "tau_s": 0.125, "lowpass_order": 4, "lowpass_hz": 80.0},
                 "vdb": {"v_ref_m_s": 2.54e-8, "averaging_s": 1.0}}
-    rows = results.indicator_rows(res.receiver_velocity_m_s, res.sampling_rate_hz, [5.0], [4.5], settings,
-                                  case="c")
+    rows = results.indicator_rows(res.receiver_velocity_m_s, res.sampling_rate_hz, [5.0], settings, case="c")
     assert [r["direction"] for r in rows] == ["x", "y", "z"]
     assert all(r["ppv_m_s"] >= r["kbfmax_m_s"] > 0 for r in rows)
     results.write_rows(rows, tmp_path / "t.csv")

@@ -17,6 +17,7 @@ from railvib.response import Response
 from railvib.results import read_rows
 
 REPO = Path(__file__).resolve().parents[1]
+MEVERGNIES_KM_H = (300.0, 285.0)   # config studies.validation_mevergnies_2005 (Sec. 6.2.2)
 TABLE = REPO / "results" / "studies" / "youngs_modulus" / "indicators.csv"
 pytestmark = pytest.mark.skipif(not TABLE.exists(), reason="run `snakemake -c2 study_youngs_modulus` first")
 
@@ -54,6 +55,8 @@ def test_dominant_frequency_is_the_bogie_axle_passing_frequency():
     thalys = vehicle.train("thalys")
     spacing = float(np.min(np.diff(thalys.axle_positions_m)[np.diff(thalys.axle_positions_m) > 0.5]))
     f_axle = (100.0 / 3.6) / spacing
+    for v_km_h in (299.0, *MEVERGNIES_KM_H):   # the validation speeds: inside the reported 16-32 Hz
+        assert 16.0 <= (v_km_h / 3.6) / spacing <= 32.0
     hits = 0
     files = sorted(glob.glob(str(REPO / "results" / "response" / "r*.h5")))
     assert files

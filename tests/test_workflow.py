@@ -105,7 +105,7 @@ def test_study_youngs_modulus_end_to_end(workdir):
     assert "layer_eigen" not in dry and dry["track_modes"] == 1 and dry["response"] == 4, dry
     _run(workdir, "-c2", "--", "study_youngs_modulus")
     table = (workdir / "results" / "studies" / "youngs_modulus" / "indicators.csv").read_text().splitlines()
-    assert table[0] == "case,distance_m,receiver_x_m,direction,ppv_m_s,kbfmax_m_s,vdb_db"
+    assert table[0] == "case,distance_m,direction,ppv_m_s,kbfmax_m_s,vdb_db"
     rows = [dict(zip(table[0].split(","), line.split(","))) for line in table[1:]]
     assert {r["case"] for r in rows} == {"softer", "reference", "stiffer", "stiffest"}
     assert len(rows) == 4 * 5 * 3

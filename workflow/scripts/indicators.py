@@ -6,7 +6,6 @@ from railvib.stage import setup_logging
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 res = Response.load(sm.input[0])
-rows = indicator_rows(res.receiver_velocity_m_s, res.sampling_rate_hz, sm.params.distances_m,
-                      res.receiver_xy_m[:, 0], sm.params.settings)
+rows = indicator_rows(res.receiver_velocity_m_s, res.sampling_rate_hz, sm.params.distances_m, sm.params.settings)
 write_rows(rows, sm.output[0])
 log.info("%d indicator rows", len(rows))
