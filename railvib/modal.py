@@ -149,8 +149,14 @@ def _matmul(C, X) -> np.ndarray:
 def _fingerprint(*arrays) -> str:
     h = hashlib.sha256()
     for a in arrays:
-        if sp.issparse(a):
-            a = a.toarray()
+        if sp.issparse(a):   # hash the canonical CSR parts: no dense copy of a large constraint matrix
+            c = sp.csr_array(a, dtype=float)
+            c.sum_duplicates()
+            c.sort_indices()
+            h.update(str(c.shape).encode())
+            for part in (c.data, c.indices.astype(np.int64), c.indptr.astype(np.int64)):
+                h.update(np.ascontiguousarray(part).tobytes())
+            continue
         a = np.ascontiguousarray(np.asarray(a))
         h.update(str(a.shape).encode())
         h.update(a.tobytes())
