@@ -61,6 +61,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import h5io
+from railvib._checks import nonnegative, positive
 from railvib.modalset import ModalSet, check_dof_fields, read_common, write_common
 
 __all__ = [
@@ -98,24 +99,8 @@ def _groups(groups) -> dict[str, np.ndarray]:
     return {str(k): np.asarray(v, dtype=np.int64).reshape(-1) for k, v in (groups or {}).items()}
 
 
-def _check_positive(value, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite positive number in {unit}; got {value!r}") from None
-    if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a finite positive number in {unit}; got {value!r}")
-    return v
-
-
-def _check_nonnegative(value, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number >= 0 in {unit}; got {value!r}") from None
-    if not np.isfinite(v) or v < 0.0:
-        raise ValueError(f"{name} must be a finite number >= 0 in {unit}; got {value!r}")
-    return v
+_check_positive = positive        # shared checks (railvib._checks), unit in the message
+_check_nonnegative = nonnegative
 
 
 def _require(obj, cls, name: str) -> None:
@@ -569,6 +554,23 @@ def scale(ms: ModalSet, E_ratio: float = 1.0, rho_ratio: float = 1.0) -> ModalSe
                       mass_kg=None if ms.mass_kg is None else ms.mass_kg * b, attrs=attrs)
 
 
+def _pair_inputs(a, b, Ca, Cb, f_max, rank_rtol, names, cls):
+    """Validate the inputs of a two-set coupling; returns f_max, rank_rtol, Ca, Cb."""
+    _require(a, cls, "a")
+    _require(b, cls, "b")
+    f_max = _check_positive(f_max, "f_max", "Hz")
+    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
+    Ca = _as_constraint(Ca, "Ca", a.ndof)
+    Cb = _as_constraint(Cb, "Cb", b.ndof)
+    if Ca.shape[0] != Cb.shape[0]:
+        raise ValueError(f"Ca and Cb must have the same number of rows (constraints); "
+                         f"got Ca.shape = {Ca.shape}, Cb.shape = {Cb.shape}")
+    if (len(names) != 2 or not all(isinstance(x, str) and x and "/" not in x for x in names)
+            or names[0] == names[1]):
+        raise ValueError(f"names must be two distinct non-empty strings without '/'; got {names!r}")
+    return f_max, rank_rtol, Ca, Cb
+
+
 # --------------------------------------------------------------------------- couple / fix
 def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, str] = ("a", "b"),
            rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
@@ -614,18 +616,7 @@ def couple(a: ModalSet, b: ModalSet, Ca, Cb, f_max: float, *, names: tuple[str, 
         each copy carrying its own side's lumped mass; both copies move alike).
         ``left_shapes`` is None only if both inputs are symmetric.
     """
-    _require(a, ModalSet, "a")
-    _require(b, ModalSet, "b")
-    f_max = _check_positive(f_max, "f_max", "Hz")
-    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
-    Ca = _as_constraint(Ca, "Ca", a.ndof)
-    Cb = _as_constraint(Cb, "Cb", b.ndof)
-    if Ca.shape[0] != Cb.shape[0]:
-        raise ValueError(f"Ca and Cb must have the same number of rows (constraints); "
-                         f"got Ca.shape = {Ca.shape}, Cb.shape = {Cb.shape}")
-    if (len(names) != 2 or not all(isinstance(s, str) and s and "/" not in s for s in names)
-            or names[0] == names[1]):
-        raise ValueError(f"names must be two distinct non-empty strings without '/'; got {names!r}")
+    f_max, rank_rtol, Ca, Cb = _pair_inputs(a, b, Ca, Cb, f_max, rank_rtol, names, ModalSet)
     top_a = _warn_band(a, f_max, "couple: a")
     top_b = _warn_band(b, f_max, "couple: b")
 
@@ -1262,18 +1253,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
     DampedModalSet
         On the DOFs of a followed by those of b.
     """
-    _require(a, DampedModalSet, "a")
-    _require(b, DampedModalSet, "b")
-    f_max = _check_positive(f_max, "f_max", "Hz")
-    rank_rtol = _check_positive(rank_rtol, "rank_rtol", "(relative)")
-    Ca = _as_constraint(Ca, "Ca", a.ndof)
-    Cb = _as_constraint(Cb, "Cb", b.ndof)
-    if Ca.shape[0] != Cb.shape[0]:
-        raise ValueError(f"Ca and Cb must have the same number of rows (constraints); "
-                         f"got Ca.shape = {Ca.shape}, Cb.shape = {Cb.shape}")
-    if (len(names) != 2 or not all(isinstance(x, str) and x and "/" not in x for x in names)
-            or names[0] == names[1]):
-        raise ValueError(f"names must be two distinct non-empty strings without '/'; got {names!r}")
+    f_max, rank_rtol, Ca, Cb = _pair_inputs(a, b, Ca, Cb, f_max, rank_rtol, names, DampedModalSet)
     sym = a.is_symmetric and b.is_symmetric
     parts = []
     for d in (a, b):

@@ -47,7 +47,6 @@ Units: SI; z (displacements, forces on the rail) positive DOWNWARDS, as in
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -55,6 +54,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from railvib import contact
+from railvib._checks import positive
 from railvib.system import ModalIRF
 
 log = logging.getLogger(__name__)
@@ -177,7 +177,7 @@ class Response:
 
 def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_s: float, k_h: float,
              unevenness=None, run_in_m: float = 10.0, rail_residual=None, newton_tol_n: float = 1e-6,
-             wheel_on_rail: str = "linear", progress=None, keep_modal_history: bool = False) -> Response:
+             wheel_on_rail: str = "linear", progress=None) -> Response:
     """A train passage at constant speed (Sec. 5.6).
 
     Parameters
@@ -208,11 +208,9 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
     progress : callable(str), optional
         Receives a line every 10 % of the steps.
     """
-    for name, val in (("speed_m_s", speed_m_s), ("step_s", step_s), ("duration_s", duration_s), ("k_h", k_h)):
-        if not (isinstance(val, (int, float, np.floating)) and math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be a positive number; got {val!r}")
-    if not (isinstance(run_in_m, (int, float)) and run_in_m > 0):
-        raise ValueError(f"run_in_m must be a positive number of metres; got {run_in_m!r}")
+    for name, val, unit in (("speed_m_s", speed_m_s, "m/s"), ("step_s", step_s, "s"), ("duration_s", duration_s, "s"),
+                            ("k_h", k_h, "N/m^1.5"), ("run_in_m", run_in_m, "m")):
+        positive(val, name, unit)
     if wheel_on_rail not in ("linear", "nearest"):
         raise ValueError(f"wheel_on_rail must be 'linear' or 'nearest'; got {wheel_on_rail!r}")
     say = progress or (lambda s: None)
@@ -257,12 +255,9 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
     vel = np.empty(V.shape[:2] + (n_t,))
     block = 2048
     buf = np.empty((block, lam.size), complex)
-    hist = np.empty((n_t, lam.size), complex) if keep_modal_history else None
 
     def store(k, state):
         buf[k % block] = state
-        if hist is not None:
-            hist[k] = state
         if k % block == block - 1 or k == n_t - 1:
             k0 = k - k % block
             vel[:, :, k0:k + 1] = 2.0 * np.real(np.einsum("rcm,tm->rct", V, buf[:k - k0 + 1]))
@@ -347,8 +342,6 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
     if not health["last_axle_left_model"]:
         log.warning("the last axle is still on the model at t = %.2f s; extend duration_s", t[-1])
     attrs = {"health": health}
-    if keep_modal_history:
-        attrs["modal_history"] = hist
     return Response(time_s=t, contact_force_n=out_F, wheel_displacement_m=out_uw, rail_displacement_m=out_ur,
                     unevenness_m=out_r, axle_y_m=out_y, receiver_velocity_m_s=vel,
                     receiver_xy_m=np.asarray(irf.receiver_xy_m, float), attrs=attrs)

@@ -203,7 +203,7 @@ def test_uneven_rail_and_indicator_rows(tmp_path):
 def test_bad_input_named():
     irf, *_ = _rail_irf(n_el=8)
     tr = _one_axle_train()
-    with pytest.raises(ValueError, match="speed_m_s must be a positive number; got -1"):
+    with pytest.raises(ValueError, match="speed_m_s must be a finite positive number in m/s; got -1"):
         response.simulate(irf, tr, speed_m_s=-1, step_s=5e-4, duration_s=1.0, k_h=1e11)
     with pytest.raises(ValueError, match=r"nodal_force_n must have shape \(n_rail"):
         response.modal_convolve(irf, np.zeros((3, 10)), 5e-4)
