@@ -1286,7 +1286,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
                                                      w_max=2.0 * np.pi * f_max)
     health.update(h_pencil)
     # A Petrov-Galerkin projection of a passive non-symmetric system need not stay
-    # passive: eigenvalues with Re > 0 are spurious (measured: 2 of 47 on a tiny
+    # passive: eigenvalues with Re > 0 are spurious (measured: 2 of 45 on a tiny
     # non-symmetric ground). They are dropped and counted; symmetric sets never have any.
     unstable = lam.real > 1e-9 * max(float(np.abs(lam).max(initial=0.0)), 1.0)
     health["n_unstable_dropped"] = int(unstable.sum())
