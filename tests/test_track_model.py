@@ -354,3 +354,23 @@ def test_damp_track_equals_direct_state_space():
     assert err < 1e-9
     with pytest.raises(ValueError, match="another track"):
         damp_track(ms, default_track(mesh_size_m=0.4, length_m=0.65, pad_stiffness_n_m=1e8), 4e-4)
+
+
+def test_rail_static_flexibility_is_the_limit_of_the_modal_sum():
+    """The rail's static flexibility (one LU) is what the modal sum sum phi phi^T / omega^2
+    tends to as the retained band grows; the residual for the kept modes is positive
+    semi-definite and shrinks as modes are added (1.3k-DOF track, dense solver)."""
+    from railvib.track.modes import rail_residual_flexibility, rail_static_flexibility
+
+    track = default_track(**TINY)
+    F = rail_static_flexibility(track)
+    live = np.abs(np.diag(F)) > 0
+    assert np.allclose(F, F.T) and np.linalg.eigvalsh(F[np.ix_(live, live)]).min() > 0
+    sizes = []
+    for f_max in (200.0, 1000.0, 5000.0):
+        R = rail_residual_flexibility(track_modes(track, f_max), F)
+        ev = np.linalg.eigvalsh(R[np.ix_(live, live)])
+        assert ev.min() > -1e-9 * np.abs(F).max()
+        sizes.append(np.trace(R))
+    # measured trace(R) / trace(F): 0.82 (72 modes), 0.13 (1047), 0.0027 (1213, all below 5 kHz)
+    assert sizes[0] > sizes[1] > sizes[2] and sizes[2] < 0.01 * np.trace(F)
