@@ -178,6 +178,17 @@ def _warn_band(ms: ModalSet, f_max: float, name: str) -> float:
     return top
 
 
+def _svd_rank(S: np.ndarray, rtol: float, rank: int | None):
+    """Economy SVD of S (gesdd, gesvd as fallback) and its numerical rank (unless given)."""
+    try:
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesdd", check_finite=False)
+    except np.linalg.LinAlgError:  # pragma: no cover - gesdd convergence failure
+        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesvd", check_finite=False)
+    if rank is None:
+        rank = int(np.count_nonzero(s > rtol * s[0])) if s[0] > 0 else 0
+    return s, vh, rank
+
+
 def _null_space(S: np.ndarray, rtol: float, rank: int | None = None):
     """Orthonormal basis T (n, n - rank) of the numerical null space of S (n_c, n).
 
@@ -187,12 +198,7 @@ def _null_space(S: np.ndarray, rtol: float, rank: int | None = None):
     n = S.shape[1]
     if S.shape[0] == 0 or n == 0:
         return np.eye(n), 0, np.zeros(0)
-    try:
-        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesdd", check_finite=False)
-    except np.linalg.LinAlgError:  # pragma: no cover - gesdd convergence failure
-        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesvd", check_finite=False)
-    if rank is None:
-        rank = int(np.count_nonzero(s > rtol * s[0])) if s[0] > 0 else 0
+    s, vh, rank = _svd_rank(S, rtol, rank)
     if rank == 0:
         return np.eye(n), 0, s
     if vh.shape[0] == n:
@@ -213,12 +219,7 @@ def _row_basis(S: np.ndarray, rtol: float, rank: int | None = None):
     n = S.shape[1]
     if S.shape[0] == 0 or n == 0:
         return np.zeros((0, n)), 0, np.zeros(0)
-    try:
-        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesdd", check_finite=False)
-    except np.linalg.LinAlgError:  # pragma: no cover - gesdd convergence failure
-        _, s, vh = sla.svd(S, full_matrices=False, lapack_driver="gesvd", check_finite=False)
-    if rank is None:
-        rank = int(np.count_nonzero(s > rtol * s[0])) if s[0] > 0 else 0
+    s, vh, rank = _svd_rank(S, rtol, rank)
     return np.ascontiguousarray(vh[:rank]), rank, s
 
 
