@@ -75,7 +75,8 @@ def track_ground_constraints(ground, track, *, constraint_spacing_m: float | Non
               & (gc[:, 1] >= ys[0] - 1e-9) & (gc[:, 1] <= ys[-1] + 1e-9) & (np.abs(gc[:, 2]) < 1e-6))
     gi = gi[inside]
     if gi.size == 0:
-        raise ValueError("no ground DOF of group {ground_group!r} lies under the track footprint")
+        raise ValueError(f"no ground DOF of group {ground_group!r} lies under the track footprint "
+                         f"(x <= {xs[-1]:.3g} m, z = 0)")
     keep = thin_points(ground.coords[gi], ground.component[gi], (0, 1), constraint_spacing_m)
     gi = gi[keep]
     rows_t, cols_t, vals_t = [], [], []

@@ -80,3 +80,10 @@ def test_modal_irf_matches_impulse_response(tmp_path):
     irf.save(tmp_path / "irf.h5")
     back = ModalIRF.load(tmp_path / "irf.h5")
     assert np.array_equal(back.rail_u, irf.rail_u)
+
+
+def test_no_ground_point_under_the_track_is_refused():
+    track, ground = _track_and_ground()
+    far = ground.replace(groups={"track_interface": np.flatnonzero(ground.coords[:, 0] > 10.0)})
+    with pytest.raises(ValueError, match="no ground DOF of group 'track_interface' lies under the track"):
+        track_ground_constraints(far, track, constraint_spacing_m=None)

@@ -311,6 +311,11 @@ def _content_key(prefix, obj):
     return prefix + hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:10]
 
 
+# The first axle starts this far before the model (y = 0); the unevenness fades in over
+# its first half, so every run starts in static equilibrium (railvib.response.simulate).
+RUN_IN_M = 10.0
+
+
 def _build_run_registry():
     """Every (study, case) -> its coupled system and its train run, keyed by content.
 
@@ -341,7 +346,7 @@ def _build_run_registry():
                                        float(cc["speed_m_s"]) / float(gm["f_max_hz"]["track_ground_coupling"]))
         run = dict(system=skey, train=cc["train"], speed_m_s=float(cc["speed_m_s"]),
                    unevenness=unev, time=dict(config["time"]), contact=dict(config["contact"]),
-                   run_in_m=float(config.get("response", {}).get("run_in_m", 10.0)))
+                   run_in_m=RUN_IN_M)
         rkey = _content_key("r", run)
         runs.setdefault(rkey, run)
         of_case[(study, case)] = rkey
