@@ -51,12 +51,17 @@ class BandModes:
     health : dict
         ``max_rel_imag`` (largest |Im lam| / max |lam| among the kept eigenvalues),
         ``biorth_error`` (max |left^T right - I|), ``method``, timings.
+    imag : ndarray (k,) or None
+        Imaginary parts of the eigenvalues before they were made real (a complex
+        pair ``a +- ib`` is returned as the real basis of its invariant subspace,
+        both columns at ``a``); None where not recorded.
     """
 
     eigenvalues: np.ndarray
     right: np.ndarray
     left: np.ndarray
     health: dict = field(default_factory=dict)
+    imag: np.ndarray | None = None
 
 
 def _biorthonormalise(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -129,15 +134,295 @@ def _lu(a: sp.csc_matrix):
     return (lambda b, trans="N": lu.solve(b, trans=trans)), "superlu"
 
 
-def _slice(a: sp.csr_matrix, sigma: float, k: int, transpose: bool, solve):
-    n = a.shape[0]
-    op = spla.LinearOperator((n, n), matvec=lambda b: solve(b, "T" if transpose else "N"), dtype=float)
-    mat = a.T if transpose else a
-    lam, vec = spla.eigs(mat, k=k, sigma=sigma, OPinv=op, which="LM", tol=1e-10, ncv=min(n - 1, 2 * k + 20))
+def _krylov_arpack(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10):
+    """The k eigenpairs nearest ``sigma`` of the operator whose shift-inverse is ``solve``.
+
+    Shift-invert ARPACK with ``ncv = 1.5 k + 20`` Lanczos vectors: measured on a thesis
+    layer-1 class (8,892 DOFs, k = 400, one thread), 17.3 s against 20.0 s with
+    ``2 k + 20``: a restart costs fewer solves than the longer orthogonalisation saves.
+    """
+    op = spla.LinearOperator((n, n), matvec=lambda b: solve(b, trans), dtype=float)
+    dummy = spla.LinearOperator((n, n), matvec=lambda b: b, dtype=float)   # only OPinv is used
+    ncv = min(n - 1, max(int(1.5 * k) + 20, k + 2))
+    v0 = solve(np.ones(n) + np.linspace(0.0, 1.0, n), trans)   # deterministic start, in the operator's range
+    lam, vec = spla.eigs(dummy, k=k, sigma=sigma, OPinv=op, which="LM", tol=tol, ncv=ncv, v0=v0)
     return lam, vec
 
 
-def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, progress=None) -> BandModes:
+def _krylov_block(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10,
+                  block: int = 32, seed: int = 0):
+    """Block shift-invert Arnoldi: the k eigenpairs nearest ``sigma``.
+
+    ``solve(B, trans)`` applies ``(A - sigma I)^-1`` (or its transpose) to a block
+    of ``block`` vectors at once, which is what pays where one solve is a pass over
+    dense constraint rows (:func:`railvib.modal._constrained_modes`): a block costs
+    about what one vector costs. The basis is orthogonalised by two passes of block
+    classical Gram-Schmidt (BLAS 3). Ritz pairs of the block Hessenberg matrix are
+    accepted by their residual ``|H_(j+1,j) s_last| <= tol |theta|``; the basis grows
+    until the ``k`` Ritz values of largest ``|theta|`` have all converged, with no
+    unconverged one among them. The start block is seeded (``seed``): no hidden
+    randomness.
+    """
+    # a block much wider than k/12 leaves the Krylov polynomial too low a degree
+    # (k = 60 with 32-wide blocks: 38 of 60 converged in 416 vectors)
+    block = int(max(1, min(block, k // 12, (n - k) // 4)))
+    max_dim = int(min(n - block, 5 * k + 4 * block)) // block * block
+    if max_dim < k + block:
+        raise ValueError(f"block Arnoldi: k = {k} eigenpairs need more than the {n} unknowns allow")
+    rng = np.random.default_rng(seed)
+    V = np.zeros((n, max_dim + block), order="F")
+    H = np.zeros((max_dim + block, max_dim))
+    V[:, :block] = np.linalg.qr(solve(rng.standard_normal((n, block)), trans))[0]
+    c, next_check = 0, int(1.5 * k)
+    while True:
+        W = solve(V[:, c:c + block], trans)
+        cc = c + block
+        for _ in range(2):
+            h = V[:, :cc].T @ W
+            W -= V[:, :cc] @ h
+            H[:cc, c:cc] += h
+        Q, R = np.linalg.qr(W)
+        small = np.abs(np.diag(R)) <= 1e-13 * max(np.abs(R).max(), 1e-300)
+        if np.any(small):       # an invariant subspace was found: continue with fresh directions
+            Z = rng.standard_normal((n, int(small.sum())))
+            for _ in range(2):
+                Z -= V[:, :cc] @ (V[:, :cc].T @ Z)
+                Z -= Q[:, ~small] @ (Q[:, ~small].T @ Z)
+            Q[:, small] = np.linalg.qr(Z)[0]
+            R[small, :] = 0.0
+        V[:, cc:cc + block] = Q
+        H[cc:cc + block, c:cc] = R
+        c = cc
+        if c < next_check and c < max_dim:
+            continue
+        theta, S = sla.eig(H[:c, :c], check_finite=False)
+        res = np.linalg.norm(H[c:c + block, c - block:c] @ S[c - block:c, :], axis=0)
+        conv = res <= tol * np.abs(theta)
+        order = np.argsort(-np.abs(theta), kind="stable")
+        bad = np.flatnonzero(~conv[order])
+        prefix = int(bad[0]) if bad.size else c
+        if prefix >= k:
+            sel = order[:k]
+            return sigma + 1.0 / theta[sel], V[:, :c] @ S[:, sel]
+        if c >= max_dim:
+            raise RuntimeError(f"block Arnoldi at sigma = {sigma:.6g}: only {prefix} of {k} eigenpairs "
+                               f"converged in {c} basis vectors")
+        # the converged prefix grows at least linearly with the basis: aim a little past k
+        rate = max(prefix, 1) / c
+        next_check = c + max(block, int(min(0.2 * c, 1.05 * (k - prefix) / max(rate, 0.25)) // block * block))
+
+
+KRYLOV = {"arpack": _krylov_arpack, "block": _krylov_block}
+
+
+@dataclass(frozen=True)
+class _Slice:
+    """One shift-invert slice: the k right and left eigenpairs nearest ``sigma``.
+
+    All eigenvalues in ``[lo, hi] = sigma -+ radius`` are among them (the spectrum is
+    real and they are the k nearest, less a 2 % margin).
+    """
+
+    sigma: float
+    radius: float
+    lam_r: np.ndarray
+    right: np.ndarray
+    lam_l: np.ndarray
+    left: np.ndarray
+    seconds: float
+
+    @property
+    def lo(self) -> float:
+        return self.sigma - self.radius
+
+    @property
+    def hi(self) -> float:
+        return self.sigma + self.radius
+
+
+def _solve_slice(factor, n: int, sigma: float, k: int, *, symmetric: bool, krylov: str, tol: float,
+                 margin: float = 0.98) -> _Slice:
+    ts = time.perf_counter()
+    solve = factor(sigma)
+
+    def run(trans):
+        try:
+            return KRYLOV[krylov](solve, n, sigma, k, trans, tol)
+        except RuntimeError as err:     # block Arnoldi did not converge in its basis: ARPACK restarts
+            if krylov == "arpack":
+                raise
+            log.warning("%s; ARPACK used for this slice", err)
+            return _krylov_arpack(solve, n, sigma, k, trans, tol)
+
+    lr, xr = run("N")
+    ll, yl = (lr, xr) if symmetric else run("T")
+    radius = margin * float(np.abs(lr - sigma).max())
+    return _Slice(sigma, radius, lr, xr, ll, yl, time.perf_counter() - ts)
+
+
+def _accept(s: _Slice, lo: float, hi: float, scale: float):
+    """Real eigenpairs of slice ``s`` with ``lo < Re lam <= hi`` (right and left matched)."""
+    take_r = np.flatnonzero((s.lam_r.real > lo) & (s.lam_r.real <= hi))
+    take_l = np.flatnonzero((s.lam_l.real > lo) & (s.lam_l.real <= hi))
+    if take_r.size != take_l.size:
+        raise RuntimeError(f"slice at sigma={s.sigma:.6g}: {take_r.size} right but {take_l.size} left "
+                           "eigenvalues in the accepted window; increase slice_modes")
+    order_r = take_r[np.lexsort((s.lam_r.imag[take_r], s.lam_r.real[take_r]))]
+    order_l = take_l[np.lexsort((s.lam_l.imag[take_l], s.lam_l.real[take_l]))]
+    if np.abs(s.lam_r.real[order_r] - s.lam_l.real[order_l]).max(initial=0) > 1e-6 * scale:
+        raise RuntimeError(f"slice at sigma={s.sigma:.6g}: left and right eigenvalues disagree")
+    lam, x, _ = _realify(s.lam_r[order_r], s.right[:, order_r], scale)
+    _, y, _ = _realify(s.lam_l[order_l], s.left[:, order_l], scale)
+    return lam, x, y, s.lam_r.imag[order_r]
+
+
+def _density(s: _Slice) -> tuple[float, float]:
+    """Eigenvalues per unit lam in the upper half of slice ``s``, and where it was measured."""
+    base = max(s.sigma, 0.0)
+    found = np.count_nonzero((s.lam_r.real >= base) & (s.lam_r.real <= s.hi))
+    width = max(s.hi - base, 1e-300)
+    return max(found, 1) / width, base + 0.5 * width
+
+
+def _plan(covered: float, target: float, density: float, lam0: float, k_max: int,
+          overlap: float = 0.15) -> tuple[float, int]:
+    """Shift and eigenvalue count of the next slice, from the measured density.
+
+    The density is extrapolated as ``d(lam) = d0 sqrt(lam / lam0)`` (a 3-D body's
+    counting function grows as lam^(3/2)); on a thesis layer-1 class the constant
+    extrapolation used before left a gap after the first slice in 2 of 8 classes, each
+    costing a whole discarded slice. If the interval up to ``target`` (the band's end,
+    or a slice kept beyond a gap) needs fewer than ``k_max`` eigenvalues, one slice
+    centred on it asks for just those (with 30 % and 5 % of ``k_max`` to spare);
+    otherwise the slice asks for ``k_max`` and overlaps the covered range by
+    ``overlap`` of its radius.
+    """
+    def dens(lam):
+        return density * np.sqrt(max(lam, lam0) / lam0)
+
+    mid = 0.5 * (covered + target)
+    need = 1.3 * dens(target) * (target - covered) + 0.05 * k_max + 5
+    if need <= k_max:
+        return mid, int(np.ceil(need))
+    r = k_max / (2 * dens(covered))
+    for _ in range(8):                       # fixed point of r = k / (2 d(covered + (1 - overlap) r))
+        r = k_max / (2 * dens(covered + (1 - overlap) * r))
+    return covered + (1 - overlap) * r, k_max
+
+
+def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes: int = 400,
+                    symmetric: bool = False, krylov: str = "arpack", tol: float = 1e-10,
+                    lam_start: float | None = None, progress=None) -> BandModes:
+    """All eigenpairs with ``Re lam <= lam_max`` of an operator with a real band spectrum.
+
+    Parameters
+    ----------
+    factor : callable(sigma) -> solve
+        Returns ``solve(b, trans)`` applying ``(A - sigma I)^-1`` (``trans="N"``) or its
+        transpose (``"T"``) to a vector or an (n, p) block. ``A`` itself is never needed.
+    n : int
+        Order of ``A``.
+    lam_max : float
+        Upper end of the band (omega_max^2 in rad^2/s^2).
+    scale : float
+        A bound on |lam| over the operator (relative tolerances, reporting).
+    slice_modes : int
+        Most eigenvalues requested per slice (k).
+    symmetric : bool
+        ``A`` is symmetric: the left vectors are the right ones (one Krylov run per
+        slice instead of two).
+    krylov : "arpack" or "block"
+        :func:`_krylov_arpack` (one vector per solve) or :func:`_krylov_block`.
+    tol : float
+        Relative residual of the accepted Ritz pairs.
+    lam_start : float, optional
+        Shift of the first slice (default ``-1e-6 lam_max``: just below the rigid
+        modes at 0).
+    progress : callable(str), optional
+        Receives one line per slice (shift, eigenvalues accepted, seconds).
+
+    Notes
+    -----
+    Slices are accepted in ascending order, each from the top of the certified range
+    (``covered``) to its own upper end. A slice whose disc starts above ``covered``
+    (the density grew faster than predicted) is kept, and the gap below it is filled
+    by a slice sized for the gap. Where a new slice overlaps the covered range, its
+    eigenvalues there are counted against those already accepted: the health figure
+    ``overlap_mismatch`` (should be 0) is the number of eigenvalues found by one slice
+    and not by the other.
+    """
+    if krylov not in KRYLOV:
+        raise ValueError(f"krylov must be one of {sorted(KRYLOV)}; got {krylov!r}")
+    t0 = time.perf_counter()
+    k_max = min(slice_modes, n - 2)
+    sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max
+    covered = -np.inf          # every eigenvalue below this has been accepted
+    lams, rights, lefts, imags = [], [], [], []
+    stash = None               # a slice beyond a gap, accepted once the gap is filled
+    max_imag, n_slices, overlap_checked, overlap_mismatch = 0.0, 0, 0, 0
+
+    def take(s: _Slice):
+        nonlocal covered, overlap_checked, overlap_mismatch
+        if np.isfinite(covered) and lams:
+            done = np.concatenate(lams)
+            found = int(np.count_nonzero((s.lam_r.real > s.lo) & (s.lam_r.real <= covered)))
+            known = int(np.count_nonzero((done > s.lo) & (done <= covered)))
+            overlap_checked += known
+            overlap_mismatch += abs(found - known)
+        lam_s, x, y, im = _accept(s, covered, s.hi, scale)
+        lams.append(lam_s)
+        rights.append(x)
+        lefts.append(y)
+        imags.append(im)
+        covered = s.hi
+        return lam_s.size
+
+    while covered < lam_max:
+        n_slices += 1
+        s = _solve_slice(factor, n, sigma, k, symmetric=symmetric, krylov=krylov, tol=tol)
+        max_imag = max(max_imag, float(np.abs(s.lam_r.imag).max() / scale))
+        if np.isfinite(covered) and s.lo > covered:
+            if progress:
+                progress(f"slice {n_slices}: shift {sigma:.6g}, {k} eigenvalues: its range starts at "
+                         f"{s.lo:.6g}, above the covered {covered:.6g}; kept, and the gap is filled first "
+                         f"({s.seconds:.1f} s)")
+            stash = s if stash is None or s.lo < stash.lo else stash
+        else:
+            got = take(s)
+            if progress:
+                progress(f"slice {n_slices}: shift {sigma:.6g} rad^2/s^2 ({krylov}), {k} eigenvalues, "
+                         f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz, "
+                         f"{s.seconds:.1f} s")
+            if stash is not None and stash.lo <= covered:
+                got = take(stash)
+                if progress:
+                    progress(f"slice kept beyond the gap (shift {stash.sigma:.6g}): accepted {got}, certified up "
+                             f"to f = {np.sqrt(max(stash.hi, 0)) / (2 * np.pi):.2f} Hz")
+                s, stash = stash, None
+        if covered >= lam_max:
+            break
+        density, lam0 = _density(s)
+        target = stash.lo if stash is not None else lam_max
+        sigma, k = _plan(covered, target, density, lam0, k_max)
+    lam = np.concatenate(lams)
+    x = np.hstack(rights)
+    y = np.hstack(lefts)
+    im = np.concatenate(imags)
+    keep = lam <= lam_max
+    lam, x, y, im = lam[keep], x[:, keep], y[:, keep], im[keep]
+    order = np.argsort(lam, kind="stable")
+    lam, x, y, im = lam[order], x[:, order], y[:, order], im[order]
+    y, err = _biorthonormalise(x, y)
+    if overlap_mismatch and progress:
+        progress(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
+    return BandModes(lam, x, y, dict(method="slices", krylov=krylov, max_rel_imag=max_imag, biorth_error=err,
+                                     slices=n_slices, overlap_checked=overlap_checked,
+                                     overlap_mismatch=overlap_mismatch,
+                                     seconds=time.perf_counter() - t0, n=n), imag=im)
+
+
+def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, krylov: str = "arpack",
+                progress=None) -> BandModes:
     """All eigenpairs with ``lam <= lam_max`` of a sparse matrix with a real spectrum.
 
     Parameters
@@ -146,76 +431,25 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, progr
     lam_max : float
         Upper end of the band (omega_max^2 in rad^2/s^2).
     slice_modes : int
-        Eigenvalues requested per slice (k).
+        Most eigenvalues requested per slice (k).
+    krylov : "arpack" or "block"
+        See :func:`sliced_spectrum`.
     progress : callable(str), optional
         Receives one line per slice (shift, eigenvalues accepted, seconds).
+
+    Each slice factorises ``a - sigma I`` once (SuperLU, :func:`_lu`) and runs the
+    Krylov method on it and on its transpose; see :func:`sliced_spectrum`.
     """
-    t0 = time.perf_counter()
     a = sp.csr_matrix(a, dtype=float)
     n = a.shape[0]
+    eye = sp.identity(n, format="csr")
+
+    def factor(sigma):
+        return _lu(sp.csc_matrix(a - sigma * eye))[0]
+
     scale = float(abs(a).sum(axis=1).max())  # bound on |lam|
-    k = min(slice_modes, n - 2)
-    # the lowest eigenvalues are ~0 (rigid modes): start slightly below zero
-    sigma = -1e-6 * lam_max
-    covered = -np.inf          # every eigenvalue below this has been accepted
-    lams, rights, lefts = [], [], []
-    max_imag = 0.0
-    margin = 0.98
-    n_slices = 0
-    while covered < lam_max:
-        n_slices += 1
-        ts = time.perf_counter()
-        solve, backend = _lu(sp.csc_matrix(a - sigma * sp.identity(n)))
-        lr, xr = _slice(a, sigma, k, False, solve)
-        ll, yl = _slice(a, sigma, k, True, solve)
-        max_imag = max(max_imag, float(np.abs(lr.imag).max() / scale))
-        radius = margin * float(np.abs(lr - sigma).max())
-        lo = covered if np.isfinite(covered) else -np.inf
-        hi = sigma + radius
-        if sigma - radius > covered and np.isfinite(covered):
-            # gap between slices: move the shift back and redo
-            if progress:
-                progress(f"slice {n_slices}: shift {sigma:.6g} leaves a gap above {covered:.6g}; moved back")
-            sigma = covered + 0.5 * radius
-            continue
-        take_r = np.flatnonzero((lr.real > lo) & (lr.real <= hi))
-        take_l = np.flatnonzero((ll.real > lo) & (ll.real <= hi))
-        if take_r.size != take_l.size:
-            raise RuntimeError(f"slice at sigma={sigma:.6g}: {take_r.size} right but {take_l.size} left "
-                               "eigenvalues in the accepted window; increase slice_modes")
-        order_r = take_r[np.argsort(lr.real[take_r])]
-        order_l = take_l[np.argsort(ll.real[take_l])]
-        if np.abs(np.sort(lr.real[take_r]) - np.sort(ll.real[take_l])).max(initial=0) > 1e-6 * scale:
-            raise RuntimeError(f"slice at sigma={sigma:.6g}: left and right eigenvalues disagree")
-        lam_r, x, _ = _realify(lr[order_r], xr[:, order_r], scale)
-        _, y, _ = _realify(ll[order_l], yl[:, order_l], scale)
-        lams.append(lam_r)
-        rights.append(x)
-        lefts.append(y)
-        covered = hi
-        if progress:
-            progress(f"slice {n_slices}: shift {sigma:.6g} rad^2/s^2 ({backend}), accepted {lam_r.size}, "
-                     f"certified up to f = {np.sqrt(max(hi, 0)) / (2 * np.pi):.2f} Hz, "
-                     f"{time.perf_counter() - ts:.1f} s")
-        # Place the next shift from the eigenvalue density just measured: k eigenvalues
-        # at that density span 2 r_next. (The first slice's disc reaches below 0,
-        # where there are none, so its own radius overestimates the next one.) The
-        # 0.6 margin allows for the density growing with frequency; a gap would cost a
-        # discarded slice.
-        width = hi - (max(lo, sigma - radius) if np.isfinite(lo) else max(sigma - radius, lam_r.min()))
-        density = max(lam_r.size, 1) / max(width, 1e-300)
-        r_next = min(radius, k / (2 * density))
-        sigma = hi + 0.6 * r_next
-    lam = np.concatenate(lams)
-    x = np.hstack(rights)
-    y = np.hstack(lefts)
-    keep = lam <= lam_max
-    lam, x, y = lam[keep], x[:, keep], y[:, keep]
-    order = np.argsort(lam)
-    lam, x, y = lam[order], x[:, order], y[:, order]
-    y, err = _biorthonormalise(x, y)
-    return BandModes(lam, x, y, dict(method="slices", max_rel_imag=max_imag, biorth_error=err,
-                                     slices=n_slices, seconds=time.perf_counter() - t0, n=n))
+    return sliced_spectrum(factor, n, lam_max, scale, slice_modes=slice_modes, krylov=krylov,
+                           progress=progress)
 
 
 def band_modes(a: sp.spmatrix, lam_max: float, *, method: str = "auto", dense_limit: int = 3000,

@@ -255,8 +255,8 @@ def _pencil_pairs(Kr: np.ndarray, Mr: np.ndarray):
     return lam_re, lam_im, Xr, Y, cond
 
 
-def _bordered_band(omega2, R_r, R_l, w2_max, k0, say=None):
-    """Right and left bases of the constrained band by shift-invert Arnoldi.
+def _bordered_factor(omega2, R_r, R_l):
+    """Shift-inverse of the constrained problem in modal coordinates, for any shift.
 
     The constrained problem in modal coordinates ``q`` (``R_r q = 0``, residual
     ``(Lambda - w2) q`` in the row space of ``R_l``) is the bordered pencil::
@@ -265,77 +265,70 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, say=None):
 
     With ``D = Lambda - sigma I`` (diagonal) a shift-invert solve costs two products
     with the r x n constraint rows and one solve with the r x r Schur complement
-    ``R_r D^-1 R_l^T``: nothing of size n x n is formed. ARPACK returns the
-    eigenvalues nearest ``sigma = w2_max / 2``; ``k`` grows until the farthest lies
-    beyond the band on both sides (so the band is complete). The left basis comes
-    from the transposed problem (``R_r`` and ``R_l`` swapped). Complex pairs are
-    returned as their real invariant subspaces (Re and Im parts).
-
-    Returns ``Vr, Vl`` (n, k) real bases and a health dict.
+    ``R_r D^-1 R_l^T``: nothing of size n x n is formed. The transposed solve (for
+    the left vectors) swaps ``R_r`` and ``R_l`` and uses the transposed Schur
+    factors. Returns ``factor(sigma) -> solve(b, trans)`` for
+    :func:`railvib.eigen.sliced_spectrum`; ``b`` may be a vector or a block.
     """
-    import scipy.sparse.linalg as spla
+    def factor(sigma):
+        d = omega2 - sigma
+        d = np.where(d == 0.0, 1e-12 * max(abs(sigma), 1.0), d)
+        dinv = 1.0 / d
+        sch = sla.lu_factor((R_r * dinv) @ R_l.T, check_finite=False)
+
+        def solve(b, trans="N"):
+            Ra, Rb, tr = (R_r, R_l, 0) if trans == "N" else (R_l, R_r, 1)
+            blk = b if b.ndim == 2 else b[:, None]
+            y = dinv[:, None] * blk
+            mu = -sla.lu_solve(sch, Ra @ y, trans=tr, check_finite=False)
+            out = y + dinv[:, None] * (Rb.T @ mu)
+            return out if b.ndim == 2 else out[:, 0]
+        return solve
+    return factor
+
+
+#: Most constrained eigenvalues sought per slice of the band solver.
+BAND_SLICE_MODES = 800
+
+
+def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
+    """The constrained band by spectrum slicing of the bordered problem.
+
+    Block shift-invert Arnoldi (:func:`railvib.eigen.sliced_spectrum`, ``krylov =
+    "block"``: one pass over the dense constraint rows serves a block of 32
+    vectors) on :func:`_bordered_factor`, in slices of at most
+    :data:`BAND_SLICE_MODES` eigenvalues. The first slice asks for ``k0`` (the free
+    modes in the band plus a margin: the constrained eigenvalues interlace above the
+    free ones), so a band that fits in one slice is found in one.
+
+    Returns :class:`railvib.eigen.BandModes` (eigenvalues ascending, right and left
+    vectors in modal coordinates with ``left^T right = I``, ``imag``) and a health dict.
+    """
+    from railvib import eigen
 
     n = omega2.size
-    sigma = 0.5 * w2_max
-    d = omega2 - sigma
-    if np.any(np.abs(d) < 1e-12 * max(abs(sigma), 1.0)):
-        sigma *= 1.0 + 1e-6
-        d = omega2 - sigma
-    dinv = 1.0 / d
-
-    def operator(Ra, Rb):
-        # solve D q - Rb^T mu = b, Ra q = 0
-        sch = sla.lu_factor((Ra * dinv) @ Rb.T, check_finite=False)
-
-        def solve(b):
-            y = dinv * b
-            mu = -sla.lu_solve(sch, Ra @ y, check_finite=False)
-            return y + dinv * (Rb.T @ mu)
-        return solve
-
-    ops = {"right": operator(R_r, R_l), "left": operator(R_l, R_r)}
-    need = 1.02 * 0.5 * w2_max          # certified disc radius: [-1 %, 101 %] of the band
-    k = int(min(max(k0, 20), n - 2))
-    out, tries = {}, 0
-    while True:
-        tries += 1
-        res = {}
-        for side, solve in ops.items():
-            op = spla.LinearOperator((n, n), matvec=solve, dtype=float)
-            dummy = spla.LinearOperator((n, n), matvec=lambda x: omega2 * x, dtype=float)
-            v0 = solve(np.ones(n) + np.linspace(0.0, 1.0, n))     # deterministic start, in the constrained space
-            lam, vec = spla.eigs(dummy, k=k, sigma=sigma, OPinv=op, which="LM", tol=1e-12,
-                                 ncv=min(n - 1, int(1.5 * k) + 20), v0=v0)
-            res[side] = (lam, vec)
-        radius = min(float(np.abs(res[s][0] - sigma).max()) for s in res)
-        if say:
-            say(f"  band solver: k = {k}, certified radius {radius / (0.5 * w2_max):.3f} x half band")
-        if radius >= need or k >= n - 2:
-            break
-        k = int(min(n - 2, max(k + 20, 1.5 * k)))
-    for side, (lam, vec) in res.items():
-        sel = np.flatnonzero(lam.real <= w2_max * 1.01)
-        lam, vec = lam[sel], vec[:, sel]
-        cols, done = [], np.zeros(lam.size, bool)
-        scale = max(float(np.abs(omega2).max()), 1.0)
-        for j in np.argsort(lam.real, kind="stable"):
-            if done[j]:
-                continue
-            done[j] = True
-            if abs(lam[j].imag) <= 1e-14 * scale:
-                v = vec[:, j]
-                i = np.argmax(np.abs(v))
-                cols.append((v * (abs(v[i]) / v[i])).real)
-            else:   # a pair: its conjugate is also in the list; take Re and Im once
-                partner = np.flatnonzero(~done & (np.abs(lam - lam[j].conj()) <= 1e-8 * scale))
-                if partner.size:
-                    done[partner[0]] = True
-                cols.extend([vec[:, j].real, vec[:, j].imag])
-        V = np.column_stack(cols) if cols else np.zeros((n, 0))
-        out[side] = np.linalg.qr(V)[0] if V.shape[1] else V
-    health = {"band_solver": "bordered shift-invert Arnoldi", "band_solver_k": int(k),
-              "band_solver_tries": tries, "band_solver_radius_rel": float(radius / (0.5 * w2_max))}
-    return out["right"], out["left"], health
+    scale = max(float(np.abs(omega2).max()), 1.0)
+    k_max = int(min(max(k0, 20), BAND_SLICE_MODES, n - 2))
+    # first shift at -1 % of the band, not just below 0: the free rigid modes at 0 would
+    # make the Schur complement ill-conditioned (constraint residual 1e-10 at -1e-6)
+    band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
+                                 symmetric=symmetric, krylov="block", tol=1e-11, lam_start=-0.01 * w2_max,
+                                 progress=(lambda line: say(f"  band solver: {line}")) if say else None)
+    # the Krylov vectors lie in the constrained space to round-off; make it exact
+    # (R_r, R_l have orthonormal rows) and restore left^T right = I
+    right = band.right - R_r.T @ (R_r @ band.right)
+    left = band.left - R_l.T @ (R_l @ band.left)
+    left, err = eigen._biorthonormalise(right, left)
+    band = eigen.BandModes(band.eigenvalues, right, left, dict(band.health, biorth_error=err), imag=band.imag)
+    h = band.health
+    health = {"band_solver": "bordered block shift-invert Arnoldi, sliced", "band_solver_k": k_max,
+              "band_solver_slices": int(h["slices"]), "band_solver_overlap_checked": int(h["overlap_checked"]),
+              "band_solver_overlap_mismatch": int(h["overlap_mismatch"]),
+              "band_solver_seconds": round(float(h["seconds"]), 3)}
+    if h["overlap_mismatch"]:
+        warnings.warn(f"band solver: {h['overlap_mismatch']} eigenvalues found by one overlapping slice and not "
+                      "the other", SpectrumWarning, stacklevel=4)
+    return band, health
 
 
 #: Reduced problems with more input modes than this (and a band well inside the
@@ -394,13 +387,13 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
             left_rank = int(np.count_nonzero(s_l > rank_rtol * s_l[0])) if s_l.size and s_l[0] > 0 else 0
             health["left_constraint_rank"] = left_rank
         k0 = n_band_in + 20   # constrained eigenvalues interlace above the free ones
-        Vr, Vl, h_band = _bordered_band(omega2, R_r, R_l, w2_max, k0, say=progress)
+        band, h_band = _bordered_band(omega2, R_r, R_l, w2_max, k0, S_l is None, say=progress)
         health.update(h_band)
-        if S_l is None:
-            Tr = Tl = Vr
-        else:
-            Tr, Tl = Vr, Vl
         s_r_full = s_r
+        if S_l is not None:
+            return _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, health)
+        # symmetric: a Rayleigh-Ritz step on the (orthonormalised) band basis below
+        Tr = np.linalg.qr(band.right)[0]
     else:
         Tr, rank, s_r_full = _null_space(S_r, rank_rtol)
         health["constraint_rank"] = int(rank)
@@ -503,6 +496,62 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
                 for jj in (j - 1, j + 1):
                     if jj in pos and cplx[jj] and lam_re[jj] == lam_re[j]:
                         offdiag[i, pos[jj]] = 0.0
+    health["stiffness_error_rel"] = float(np.abs(offdiag).max() / scale) if k else 0.0
+    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
+                                         if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
+    health["modes_kept"] = int(k)
+    health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
+    return w2, Qr, Ql, health
+
+
+def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, health):
+    """Finish :func:`_constrained_modes` from sliced right/left eigenpairs (non-symmetric).
+
+    The slices return the constrained modes themselves (bi-orthonormal, complex pairs
+    as real pairs at Re omega^2), so no reduced eigenproblem is solved; the same
+    health figures as the dense route are measured on the result.
+    """
+    n = omega2.size
+    scale = float(omega2.max()) if n and omega2.max() > 0 else 1.0
+    zero_tol = ZERO_RTOL * scale
+    w2, Qr, Ql = band.eigenvalues, band.right, band.left
+    im = band.imag if band.imag is not None else np.zeros(w2.size)
+    cplx = np.abs(im) > IMAG_RTOL * scale
+    neg = w2 < -zero_tol
+    if np.any(neg):
+        warnings.warn(f"{int(neg.sum())} negative reduced eigenvalues dropped (min {w2[neg].min():.3g} rad^2/s^2)",
+                      SpectrumWarning, stacklevel=3)
+    n_cplx = int(np.count_nonzero(cplx & ~neg))
+    rel_im = np.abs(im) / np.maximum(np.abs(w2), zero_tol)
+    if complex_pairs == "drop":
+        if n_cplx:
+            warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are complex "
+                          f"(max |Im omega^2| = {np.abs(im[cplx]).max():.3g}); dropped", SpectrumWarning,
+                          stacklevel=3)
+        keep = ~cplx & ~neg
+        health.update(n_complex_dropped=n_cplx, n_complex_realified=0)
+    else:
+        keep = ~neg
+        health.update(n_complex_dropped=0, n_complex_realified=n_cplx,
+                      max_rel_imag_realified=float(rel_im[keep & cplx].max()) if np.any(keep & cplx) else 0.0)
+        if n_cplx and health["max_rel_imag_realified"] > REALIFY_WARN_RTOL:
+            warnings.warn(f"{n_cplx} eigenvalues of the reduced non-symmetric problem in the band are complex "
+                          f"(max |Im|/Re omega^2 = {health['max_rel_imag_realified']:.3g}); kept as real pairs "
+                          f"at Re omega^2", SpectrumWarning, stacklevel=3)
+    health["max_abs_imag_omega2"] = float(np.abs(im[keep & ~cplx]).max()) if np.any(keep & ~cplx) else 0.0
+    health["max_abs_imag_omega2_all"] = float(np.abs(im).max()) if im.size else 0.0
+    w2 = np.where(np.abs(w2) <= zero_tol, 0.0, w2)[keep]
+    Qr, Ql = Qr[:, keep], Ql[:, keep]
+    if complex_pairs == "drop" and np.any(cplx):
+        Ql = np.linalg.solve(Ql.T @ Qr, Ql.T).T        # re-biorthonormalise after dropping
+    k = w2.size
+    health["cond_eigenvectors_1"] = float(np.linalg.norm(Qr, 1) * np.linalg.norm(Ql, 1)) if k else 0.0
+    health["orthogonality_error"] = float(np.abs(Ql.T @ Qr - np.eye(k)).max()) if k else 0.0
+    offdiag = Ql.T @ (omega2[:, None] * Qr) - np.diag(w2)
+    if k:
+        health["stiffness_skew_rel"] = float(np.abs(offdiag).max() / scale)
+        same = np.abs(w2[:, None] - w2[None, :]) <= 1e-9 * scale   # realified pairs and clusters
+        offdiag[same] = 0.0
     health["stiffness_error_rel"] = float(np.abs(offdiag).max() / scale) if k else 0.0
     health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
                                          if k and s_r_full.size and s_r_full[0] > 0 else 0.0)

@@ -208,3 +208,57 @@ def test_face_groups_and_virtual_tangential_dofs(small_block):
     coef, *_ = np.linalg.lstsq(rigid[ms.component != 0], np.zeros((ms.component != 0).sum()), rcond=None)
     tx = rigid @ np.linalg.lstsq(rigid, (ms.component == 0).astype(float), rcond=None)[0]
     np.testing.assert_allclose(tx, (ms.component == 0).astype(float), atol=1e-9)
+
+
+def _known_spectrum(lam: np.ndarray, seed: int = 7) -> sp.csr_matrix:
+    rng = np.random.default_rng(seed)
+    n = lam.size
+    s = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    return sp.csr_matrix(s @ np.diag(lam) @ np.linalg.inv(s))
+
+
+def test_sliced_band_fills_a_gap_when_the_density_grows_faster_than_predicted():
+    # density ~ lam^2, far steeper than the sqrt(lam) law the planner extrapolates
+    lam = 100.0 * np.linspace(0.0, 1.0, 300) ** (1 / 3)
+    lam[:3] = 0.0
+    lines = []
+    band = eigen.sliced_band(_known_spectrum(lam), 95.0, slice_modes=25, progress=lines.append)
+    assert any("gap is filled first" in line for line in lines)
+    assert any("slice kept beyond the gap" in line for line in lines)
+    want = lam[lam <= 95.0]
+    assert band.eigenvalues.size == want.size
+    np.testing.assert_allclose(band.eigenvalues, want, atol=1e-8)
+    assert band.health["overlap_checked"] > 0
+    assert band.health["overlap_mismatch"] == 0
+
+
+def test_slice_planner_sizes_the_last_slice_to_what_is_left():
+    # 1 eigenvalue per unit lam at lam0 = 100: 20 are left below the band's end
+    sigma, k = eigen._plan(covered=100.0, target=120.0, density=1.0, lam0=100.0, k_max=400)
+    assert sigma == pytest.approx(110.0)
+    need = 20 * np.sqrt(1.2)
+    assert 1.3 * need < k < 1.3 * need + 30
+    # a full slice: k_max eigenvalues, overlapping the covered range by 15 % of its radius
+    sigma, k = eigen._plan(covered=100.0, target=10_000.0, density=1.0, lam0=100.0, k_max=400)
+    r = (sigma - 100.0) / 0.85
+    assert k == 400
+    assert 2 * r * np.sqrt(sigma / 100.0) == pytest.approx(400, rel=1e-3)
+
+
+def test_block_krylov_slices_find_the_same_band_as_arpack():
+    rng = np.random.default_rng(11)
+    lam = np.sort(rng.uniform(0.0, 100.0, 400))
+    lam[:3] = 0.0
+    a = _known_spectrum(lam, seed=11)
+    ref = eigen.sliced_band(a, 70.0, slice_modes=60)
+    band = eigen.sliced_band(a, 70.0, slice_modes=60, krylov="block")
+    want = lam[lam <= 70.0]
+    assert band.eigenvalues.size == ref.eigenvalues.size == want.size
+    np.testing.assert_allclose(band.eigenvalues, want, atol=1e-8)
+    assert band.health["slices"] > 1 and band.health["overlap_mismatch"] == 0
+    dense = a.toarray()
+    assert np.abs(dense @ band.right - band.right * band.eigenvalues).max() < 1e-7 * np.abs(band.right).max()
+    assert np.abs(band.left.T @ dense - band.eigenvalues[:, None] * band.left.T).max() < 1e-7 * np.abs(band.left).max()
+    np.testing.assert_allclose(band.left.T @ band.right, np.eye(want.size), atol=1e-9)
+    with pytest.raises(ValueError, match="krylov must be one of"):
+        eigen.sliced_band(a, 70.0, krylov="lanczos")

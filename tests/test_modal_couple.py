@@ -525,6 +525,32 @@ def test_band_solver_equals_dense(skew):
     assert hb["orthogonality_error"] < 1e-10 and np.abs(S_r @ Qb).max() < 1e-10 * np.abs(S_r).max()
 
 
+@pytest.mark.parametrize("skew", [0.0, 0.05])
+def test_band_solver_in_several_slices_equals_dense(skew, monkeypatch):
+    """With at most 60 eigenvalues per slice the band (~250 modes) takes several
+    slices; the result is the dense one and every overlap agrees."""
+    omega2, S_r, S_l = _random_modal_problem(skew=skew)
+    w2_max = (2 * np.pi * 25.0) ** 2
+    monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
+    lines = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        wd, Qd, Ld, hd = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wb, Qb, Lb, hb = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
+                                                  progress=lines.append)
+    assert hb["band_solver_slices"] >= 4 and hb["band_solver_overlap_checked"] > 0
+    assert hb["band_solver_overlap_mismatch"] == 0
+    assert sum("band solver: slice" in line for line in lines) == hb["band_solver_slices"]
+    assert wd.size == wb.size
+    el = wd > 0
+    assert np.max(np.abs(wb[el] - wd[el]) / wd[el]) < 1e-9
+    Ld = Qd if Ld is None else Ld
+    Lb = Qb if Lb is None else Lb
+    P_d, P_b = Qd[:, el] @ Ld[:, el].T, Qb[:, el] @ Lb[:, el].T
+    assert np.abs(P_b - P_d).max() / np.abs(P_d).max() < 1e-8
+    assert hb["orthogonality_error"] < 1e-10
+
+
 def test_join_equals_couple_then_fix():
     """join([a, b], [coupling rows; fixing rows]) equals couple (all modes kept) then fix."""
     parts = _lattice("diag")

@@ -1,0 +1,84 @@
+"""Benchmark: the constrained band solver of the ground coupling/fixing at thesis size.
+
+The thesis' ground coupling (2.8 h) and fixing (1.1 h, Table 5-1) reduce the stacked
+layer modes under the interface and fixing constraints. Here that step is the
+reduction :func:`railvib.modal._constrained_modes` (``method="band"``: spectrum
+slicing of the bordered problem by block shift-invert Arnoldi), which
+:func:`railvib.modal.join` (``couple_ground``, ``fix_ground``) calls.
+
+The modal set is synthetic but of the thesis' size and structure (the cost depends
+only on the sizes): ``--modes`` stacked layer modes whose counting function grows as
+f^2.2 (measured on the thesis layer 1: 12,079 modes to 100 Hz), half of them below
+the band's end; ``--rows`` dense constraint rows whose participation decays with
+frequency as the test problems' do; a non-symmetric part (``--skew``) as the W-AFDA
+layers have (left rows differ from right rows). Default: 30,000 modes (layers 1-3 and
+their residual vectors) and 4,000 rows (two interfaces and the fixed faces at the
+1.95 m lattice), band to 89 Hz.
+
+Run by hand (not part of the tests)::
+
+    python benchmarks/fix_band_thesis.py [--modes 30000] [--rows 4000]
+
+Prints wall time, peak resident memory, modes found and the health figures, and
+appends a JSON line to benchmarks/results.jsonl.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from railvib import modal
+from railvib.modal import SpectrumWarning
+
+
+def synthetic_problem(n_modes: int, n_rows: int, f_band_hz: float, skew: float, seed: int):
+    """Stacked modal eigenvalues (rad^2/s^2) and right/left constraint rows."""
+    rng = np.random.default_rng(seed)
+    f_top = f_band_hz * 2.0 ** (1 / 2.2)             # half of the modes below the band's end
+    freq_hz = f_top * (np.arange(n_modes) / n_modes) ** (1 / 2.2)
+    freq_hz[:18] = 0.0                               # three free layers: 18 rigid modes
+    omega2 = (2 * np.pi * freq_hz) ** 2
+    weight = 1.0 / np.sqrt(1.0 + omega2 / omega2.max() * 50)
+    S_r = rng.standard_normal((n_rows, n_modes)) * weight
+    S_l = S_r + skew * rng.standard_normal((n_rows, n_modes)) * weight if skew else None
+    return omega2, S_r, S_l
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--modes", type=int, default=30_000, help="stacked layer modes")
+    ap.add_argument("--rows", type=int, default=4_000, help="constraint rows")
+    ap.add_argument("--f-band", type=float, default=89.0, help="band end, Hz")
+    ap.add_argument("--skew", type=float, default=0.05, help="left rows = right rows + skew x noise (0: symmetric)")
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+    omega2, S_r, S_l = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed)
+    w2_max = (2 * np.pi * args.f_band) ** 2
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        w2, Qr, Ql, health = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
+                                                       progress=lambda line: print(line, flush=True))
+    wall = time.perf_counter() - t0
+    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+    keys = ("modes_kept", "constraint_rank", "band_solver_slices", "band_solver_overlap_checked",
+            "band_solver_overlap_mismatch", "orthogonality_error", "stiffness_error_rel",
+            "constraint_residual_rel", "n_complex_realified", "band_solver_seconds")
+    record = dict(benchmark="fix_band_thesis", modes_in=args.modes, rows=args.rows, f_band_hz=args.f_band,
+                  skew=args.skew, seed=args.seed, wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
+                  health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
+                  date=time.strftime("%Y-%m-%d"))
+    print(json.dumps(record, indent=1))
+    with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
+        fh.write(json.dumps(record) + "\n")
+
+
+if __name__ == "__main__":
+    main()
