@@ -16,9 +16,12 @@ Two methods, chosen by problem size:
     Each slice asks for the ``k`` eigenvalues nearest its shift ``sigma``; since the
     spectrum is real, all eigenvalues within the distance ``r`` of the k-th are then
     known, and the slice certifies the interval ``[sigma - r, sigma + r]`` (less a
-    margin). The next shift is placed so that the intervals overlap; eigenvalues
-    are accepted only from the part of a slice that extends the certified range,
-    so none is counted twice and no gap is left.
+    margin). The next shift is planned from the measured eigenvalue density so that
+    the intervals overlap; a slice that leaves a gap is kept and the gap is filled by
+    a smaller slice; eigenvalues are accepted only from the part of a slice that
+    extends the certified range, so none is counted twice and no gap is left
+    (:func:`sliced_spectrum`, which also serves the bordered constrained problems
+    of :mod:`railvib.modal` through a factorisation callback).
 
 Both return eigenvalues sorted ascending and report numerical health figures:
 the largest imaginary part met (relative), and the bi-orthogonality error.

@@ -288,15 +288,19 @@ def _bordered_factor(omega2, R_r, R_l):
 
 
 #: Most constrained eigenvalues sought per slice of the band solver.
-BAND_SLICE_MODES = 800
+BAND_SLICE_MODES = 600
+#: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
+#: ARPACK: the block method (4x cheaper per vector here) failed to converge the
+#: first 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows:
+#: 334 of 400 in 2,112 vectors), where ARPACK's restarts took 97 s per side.
+BAND_KRYLOV = "arpack"
 
 
 def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     """The constrained band by spectrum slicing of the bordered problem.
 
-    Block shift-invert Arnoldi (:func:`railvib.eigen.sliced_spectrum`, ``krylov =
-    "block"``: one pass over the dense constraint rows serves a block of 32
-    vectors) on :func:`_bordered_factor`, in slices of at most
+    Shift-invert Arnoldi (:func:`railvib.eigen.sliced_spectrum`, Krylov method
+    :data:`BAND_KRYLOV`) on :func:`_bordered_factor`, in slices of at most
     :data:`BAND_SLICE_MODES` eigenvalues. The first slice asks for ``k0`` (the free
     modes in the band plus a margin: the constrained eigenvalues interlace above the
     free ones), so a band that fits in one slice is found in one.
@@ -312,7 +316,7 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     # first shift at -1 % of the band, not just below 0: the free rigid modes at 0 would
     # make the Schur complement ill-conditioned (constraint residual 1e-10 at -1e-6)
     band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
-                                 symmetric=symmetric, krylov="block", tol=1e-11, lam_start=-0.01 * w2_max,
+                                 symmetric=symmetric, krylov=BAND_KRYLOV, tol=1e-11, lam_start=-0.01 * w2_max,
                                  progress=(lambda line: say(f"  band solver: {line}")) if say else None)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
     # (R_r, R_l have orthonormal rows) and restore left^T right = I
@@ -321,7 +325,7 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     left, err = eigen._biorthonormalise(right, left)
     band = eigen.BandModes(band.eigenvalues, right, left, dict(band.health, biorth_error=err), imag=band.imag)
     h = band.health
-    health = {"band_solver": "bordered block shift-invert Arnoldi, sliced", "band_solver_k": k_max,
+    health = {"band_solver": f"bordered shift-invert Arnoldi ({BAND_KRYLOV}), sliced", "band_solver_k": k_max,
               "band_solver_slices": int(h["slices"]), "band_solver_overlap_checked": int(h["overlap_checked"]),
               "band_solver_overlap_mismatch": int(h["overlap_mismatch"]),
               "band_solver_seconds": round(float(h["seconds"]), 3)}

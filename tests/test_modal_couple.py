@@ -525,13 +525,14 @@ def test_band_solver_equals_dense(skew):
     assert hb["orthogonality_error"] < 1e-10 and np.abs(S_r @ Qb).max() < 1e-10 * np.abs(S_r).max()
 
 
-@pytest.mark.parametrize("skew", [0.0, 0.05])
-def test_band_solver_in_several_slices_equals_dense(skew, monkeypatch):
+@pytest.mark.parametrize("skew, krylov", [(0.0, "arpack"), (0.05, "arpack"), (0.05, "block")])
+def test_band_solver_in_several_slices_equals_dense(skew, krylov, monkeypatch):
     """With at most 60 eigenvalues per slice the band (~250 modes) takes several
     slices; the result is the dense one and every overlap agrees."""
     omega2, S_r, S_l = _random_modal_problem(skew=skew)
     w2_max = (2 * np.pi * 25.0) ** 2
     monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
+    monkeypatch.setattr(modal, "BAND_KRYLOV", krylov)
     lines = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
