@@ -78,9 +78,8 @@ def _biorthonormalise(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
 def _realify(lam: np.ndarray, vecs: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, float]:
     """Real eigenvalues and real vectors spanning the same invariant subspaces.
 
-    Eigenvalues are grouped into clusters that agree to ``1e-10 scale`` (a repeated
-    eigenvalue, a conjugate pair with a round-off imaginary part such as the rigid
-    cluster at 0). For a cluster of size k the real and imaginary parts of its k
+    Eigenvalues are grouped into clusters that agree to ``1e-10 scale``, or whose
+    conjugates do (a repeated eigenvalue, a conjugate pair, the rigid cluster at 0). For a cluster of size k the real and imaginary parts of its k
     vectors span its real invariant subspace; the k leading left singular vectors of
     ``[Re V, Im V]`` are returned as its real basis. (A complex vector of a repeated
     real eigenvalue is a complex combination of real eigenvectors, so rotating out
@@ -96,7 +95,11 @@ def _realify(lam: np.ndarray, vecs: np.ndarray, scale: float) -> tuple[np.ndarra
     start = 0
     while start < order.size:
         stop = start + 1
-        while stop < order.size and abs(lam[order[stop]] - lam[order[start]]) <= tol + abs(lam[order[start]].imag) * 2:
+        ref = lam[order[start]]
+        # a cluster: eigenvalues equal to ``ref`` or to its conjugate, to tol. (A window of
+        # 2 |Im ref| also swept real neighbours into a pair's cluster: measured on a
+        # strongly non-symmetric test problem, stiffness coupling 1.6e-3 between modes.)
+        while stop < order.size and min(abs(lam[order[stop]] - ref), abs(lam[order[stop]] - ref.conjugate())) <= tol:
             stop += 1
         idx = order[start:stop]
         block = v[:, idx]
