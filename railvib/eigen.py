@@ -359,6 +359,10 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
     """
     if krylov not in KRYLOV:
         raise ValueError(f"krylov must be one of {sorted(KRYLOV)}; got {krylov!r}")
+    if isinstance(slice_modes, bool) or not isinstance(slice_modes, (int, np.integer)) or slice_modes < 1:
+        raise ValueError(f"slice_modes (eigenvalues per slice) must be a positive integer; got {slice_modes!r}")
+    if not np.isfinite(lam_max):
+        raise ValueError(f"lam_max (band end, rad^2/s^2) must be finite; got {lam_max!r}")
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
     sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max

@@ -262,3 +262,8 @@ def test_block_krylov_slices_find_the_same_band_as_arpack():
     np.testing.assert_allclose(band.left.T @ band.right, np.eye(want.size), atol=1e-9)
     with pytest.raises(ValueError, match="krylov must be one of"):
         eigen.sliced_band(a, 70.0, krylov="lanczos")
+    for bad in (0, -5, 2.5, True):
+        with pytest.raises(ValueError, match=r"slice_modes \(eigenvalues per slice\) must be a positive integer"):
+            eigen.sliced_band(a, 70.0, slice_modes=bad)
+    with pytest.raises(ValueError, match="lam_max"):
+        eigen.sliced_band(a, np.inf)
