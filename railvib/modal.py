@@ -340,6 +340,17 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
 DENSE_REDUCED_LIMIT = 1500
 
 
+def _result_health(health: dict, S_r, s_r_full, Qr, w2) -> dict:
+    """Constraint residual (relative to the largest singular value of ``C Phi``), modes
+    kept and rigid modes, added to ``health``."""
+    k = w2.size
+    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
+                                         if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
+    health["modes_kept"] = int(k)
+    health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
+    return health
+
+
 def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str = "realify",
                        method: str = "auto", progress=None):
     """Solve the constrained problem in (stacked) modal coordinates.
@@ -433,11 +444,7 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
         health["orthogonality_error"] = float(np.abs(Qr.T @ Qr - np.eye(k)).max()) if k else 0.0
         health["stiffness_error_rel"] = (float(np.abs(Qr.T @ (omega2[:, None] * Qr) - np.diag(w2)).max()
                                               / scale) if k else 0.0)
-        health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
-                                             if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
-        health["modes_kept"] = int(k)
-        health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
-        return w2, Qr, None, health
+        return w2, Qr, None, _result_health(health, S_r, s_r_full, Qr, w2)
 
     # ----------------------------------------------------------------- non-symmetric
     if m == 0:
@@ -501,11 +508,7 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
                     if jj in pos and cplx[jj] and lam_re[jj] == lam_re[j]:
                         offdiag[i, pos[jj]] = 0.0
     health["stiffness_error_rel"] = float(np.abs(offdiag).max() / scale) if k else 0.0
-    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
-                                         if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
-    health["modes_kept"] = int(k)
-    health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
-    return w2, Qr, Ql, health
+    return w2, Qr, Ql, _result_health(health, S_r, s_r_full, Qr, w2)
 
 
 def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, health):
@@ -557,11 +560,7 @@ def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, hea
         same = np.abs(w2[:, None] - w2[None, :]) <= 1e-9 * scale   # realified pairs and clusters
         offdiag[same] = 0.0
     health["stiffness_error_rel"] = float(np.abs(offdiag).max() / scale) if k else 0.0
-    health["constraint_residual_rel"] = (float(np.abs(S_r @ Qr).max() / s_r_full[0])
-                                         if k and s_r_full.size and s_r_full[0] > 0 else 0.0)
-    health["modes_kept"] = int(k)
-    health["n_rigid"] = int(np.count_nonzero(w2 == 0.0))
-    return w2, Qr, Ql, health
+    return w2, Qr, Ql, _result_health(health, S_r, s_r_full, Qr, w2)
 
 
 def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
