@@ -26,14 +26,12 @@ appends a JSON line to benchmarks/results.jsonl.
 from __future__ import annotations
 
 import argparse
-import json
-import resource
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
+from _record import append_record, self_peak_rss_gb
 from railvib import modal
 from railvib.modal import SpectrumWarning
 
@@ -67,7 +65,7 @@ def main() -> None:
         w2, Qr, Ql, health = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
                                                        progress=lambda line: print(line, flush=True))
     wall = time.perf_counter() - t0
-    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+    peak_gb = self_peak_rss_gb()
     keys = ("modes_kept", "constraint_rank", "band_solver_slices", "band_solver_overlap_checked",
             "band_solver_overlap_mismatch", "orthogonality_error", "stiffness_error_rel",
             "constraint_residual_rel", "n_complex_realified", "band_solver_seconds")
@@ -75,9 +73,7 @@ def main() -> None:
                   skew=args.skew, seed=args.seed, wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
                   health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
-    print(json.dumps(record, indent=1))
-    with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
-        fh.write(json.dumps(record) + "\n")
+    append_record(record)
 
 
 if __name__ == "__main__":

@@ -15,11 +15,11 @@ appends a JSON line to benchmarks/results.jsonl.
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import time
 from pathlib import Path
 
+from _record import append_record
 from railvib.soil import layer_modes
 
 
@@ -50,9 +50,7 @@ def main() -> None:
                   solver=dict(method=args.method, slice_modes=args.slice_modes, dense_limit=args.dense_limit,
                               workers=args.workers), machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
-    print(json.dumps(record, indent=1))
-    with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
-        fh.write(json.dumps(record) + "\n")
+    append_record(record)
 
 
 if __name__ == "__main__":

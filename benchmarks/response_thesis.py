@@ -20,13 +20,11 @@ Target: 60 s (thesis Table 5-1: 0.3 h).
 from __future__ import annotations
 
 import argparse
-import json
-import resource
 import time
-from pathlib import Path
 
 import numpy as np
 
+from _record import append_record, self_peak_rss_gb
 from railvib import unevenness, vehicle
 from railvib.response import simulate
 from railvib.system import ModalIRF
@@ -60,13 +58,11 @@ def main() -> None:
     res = simulate(irf, train, speed_m_s=100 / 3.6, step_s=5e-4, duration_s=9.0, k_h=1.153e11,
                    unevenness=prof, progress=lambda s: print(s, flush=True))
     wall = time.perf_counter() - t0
-    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+    peak_gb = self_peak_rss_gb()
     rec = {"benchmark": "response_thesis", "date": time.strftime("%Y-%m-%d"), "modes": args.modes,
            "rail_nodes": int(irf.rail_y_m.size), "axles": int(train.n_axles), "steps": int(res.time_s.size - 1),
            "wall_s": round(wall, 1), "peak_rss_gb": round(peak_gb, 2), "health": res.attrs["health"]}
-    print(json.dumps(rec))
-    with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
-        fh.write(json.dumps(rec) + "\n")
+    append_record(rec, indent=None)
 
 
 if __name__ == "__main__":

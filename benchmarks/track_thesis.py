@@ -15,13 +15,11 @@ Prints the wall time, the peak memory (this process, sampled every second, and i
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import resource
 import threading
 import time
-from pathlib import Path
 
+from _record import append_record, self_peak_rss_gb
 from railvib.track import track_modes
 from railvib.track.spec import default_track
 
@@ -58,12 +56,10 @@ def main() -> None:
     rec = {"benchmark": "track_thesis", "date": time.strftime("%Y-%m-%d"), "length_m": args.length,
            "mesh_m": args.mesh, "f_max_hz": args.f_max, "backend": args.backend, "wall_s": round(wall, 1),
            "peak_rss_gb_sampled": round(peak[0] / 1e9, 2),
-           "ru_maxrss_gb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2, 2),
+           "ru_maxrss_gb": round(self_peak_rss_gb(), 2),
            "modes": int(modes.n_modes), "kept_dofs": int(modes.ndof),
            "health": {k: v for k, v in h.items() if isinstance(v, (int, float, str)) or v is None}}
-    print(json.dumps(rec, indent=1))
-    with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
-        fh.write(json.dumps(rec) + "\n")
+    append_record(rec)
 
 
 if __name__ == "__main__":

@@ -79,7 +79,8 @@ def _realify(lam: np.ndarray, vecs: np.ndarray, scale: float) -> tuple[np.ndarra
     """Real eigenvalues and real vectors spanning the same invariant subspaces.
 
     Eigenvalues are grouped into clusters that agree to ``1e-10 scale``, or whose
-    conjugates do (a repeated eigenvalue, a conjugate pair, the rigid cluster at 0). For a cluster of size k the real and imaginary parts of its k
+    conjugates do (a repeated eigenvalue, a conjugate pair, the rigid cluster at 0).
+    For a cluster of size k the real and imaginary parts of its k
     vectors span its real invariant subspace; the k leading left singular vectors of
     ``[Re V, Im V]`` are returned as its real basis. (A complex vector of a repeated
     real eigenvalue is a complex combination of real eigenvectors, so rotating out

@@ -321,8 +321,10 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     # the Krylov vectors lie in the constrained space to round-off; make it exact
     # (R_r, R_l have orthonormal rows) and restore left^T right = I
     right = band.right - R_r.T @ (R_r @ band.right)
-    left = band.left - R_l.T @ (R_l @ band.left)
-    left, err = eigen._biorthonormalise(right, left)
+    if symmetric:    # the symmetric caller uses the right basis only (a Rayleigh-Ritz step follows)
+        left, err = right, band.health["biorth_error"]
+    else:
+        left, err = eigen._biorthonormalise(right, band.left - R_l.T @ (R_l @ band.left))
     band = eigen.BandModes(band.eigenvalues, right, left, dict(band.health, biorth_error=err), imag=band.imag)
     h = band.health
     health = {"band_solver": f"bordered shift-invert Arnoldi ({BAND_KRYLOV}), sliced", "band_solver_k": k_max,
@@ -452,8 +454,8 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
                       max_abs_imag_omega2=0.0, n_complex_dropped=0, n_complex_realified=0)
         return np.zeros(0), np.zeros((n, 0)), np.zeros((n, 0)), health
     if Tl.shape[1] != m:
-        raise RuntimeError(f"band solver: {m} right but {Tl.shape[1]} left basis vectors; "
-                           "the band edge cuts a cluster (try method='dense')")
+        raise RuntimeError(f"null spaces of C Phi and C Psi differ in size: {m} right but {Tl.shape[1]} "
+                           "left basis vectors")
     Mr = Tl.T @ Tr
     Kr = Tl.T @ (omega2[:, None] * Tr)
     lam_re, lam_im, Xr, Y, cond = _pencil_pairs(Kr, Mr)
