@@ -15,9 +15,16 @@ layers have (left rows differ from right rows). Default: 30,000 modes (layers 1-
 their residual vectors) and 4,000 rows (two interfaces and the fixed faces at the
 1.95 m lattice), band to 89 Hz.
 
+With ``--classes 2`` the modes and rows form two independent symmetry classes (modes
+alternate between them, each row acts on one class only), as the y-mirror parity
+makes them for the ground (:func:`railvib.ground.y_mirror_classes`); the reduction
+then runs per class (``railvib.modal._constrained_by_class``), unless ``--no-split``
+asks for the one reduction of the whole problem, for comparison.
+
 Run by hand (not part of the tests)::
 
-    python benchmarks/fix_band_thesis.py [--modes 30000] [--rows 4000]
+    python benchmarks/fix_band_thesis.py [--modes 30000] [--rows 4000] [--classes 2 [--no-split]]
+                                         [--f-band 89] [--slice-modes K]
 
 Prints wall time, peak resident memory, modes found and the health figures, and
 appends a JSON line to benchmarks/results.jsonl.
@@ -36,8 +43,10 @@ from railvib import modal
 from railvib.modal import SpectrumWarning
 
 
-def synthetic_problem(n_modes: int, n_rows: int, f_band_hz: float, skew: float, seed: int):
-    """Stacked modal eigenvalues (rad^2/s^2) and right/left constraint rows."""
+def synthetic_problem(n_modes: int, n_rows: int, f_band_hz: float, skew: float, seed: int, n_classes: int = 1):
+    """Stacked modal eigenvalues (rad^2/s^2), right/left constraint rows and the class
+    label of each mode (mode i in class i mod n_classes; row j acts on class j mod
+    n_classes only)."""
     rng = np.random.default_rng(seed)
     f_top = f_band_hz * 2.0 ** (1 / 2.2)             # half of the modes below the band's end
     freq_hz = f_top * (np.arange(n_modes) / n_modes) ** (1 / 2.2)
@@ -46,7 +55,13 @@ def synthetic_problem(n_modes: int, n_rows: int, f_band_hz: float, skew: float, 
     weight = 1.0 / np.sqrt(1.0 + omega2 / omega2.max() * 50)
     S_r = rng.standard_normal((n_rows, n_modes)) * weight
     S_l = S_r + skew * rng.standard_normal((n_rows, n_modes)) * weight if skew else None
-    return omega2, S_r, S_l
+    classes = np.arange(n_modes) % n_classes
+    if n_classes > 1:
+        other = (np.arange(n_rows) % n_classes)[:, None] != classes[None, :]
+        S_r[other] = 0.0
+        if S_l is not None:
+            S_l[other] = 0.0
+    return omega2, S_r, S_l, classes
 
 
 def main() -> None:
@@ -56,21 +71,39 @@ def main() -> None:
     ap.add_argument("--f-band", type=float, default=89.0, help="band end, Hz")
     ap.add_argument("--skew", type=float, default=0.05, help="left rows = right rows + skew x noise (0: symmetric)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--classes", type=int, default=1, help="independent symmetry classes (2: the y-mirror)")
+    ap.add_argument("--no-split", action="store_true", help="with --classes: one reduction of the whole problem")
+    ap.add_argument("--slice-modes", type=int, default=None,
+                    help="eigenvalues per slice (default: the rule of modal._band_slice_modes)")
     args = ap.parse_args()
-    omega2, S_r, S_l = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed)
+    if args.classes < 1:
+        ap.error(f"--classes must be >= 1; got {args.classes}")
+    if args.slice_modes is not None:
+        if args.slice_modes < 2:
+            ap.error(f"--slice-modes must be >= 2; got {args.slice_modes}")
+        modal.BAND_SLICE_MODES_MIN = modal.BAND_SLICE_MODES = args.slice_modes
+    omega2, S_r, S_l, classes = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed,
+                                                  args.classes)
     w2_max = (2 * np.pi * args.f_band) ** 2
+    say = lambda line: print(line, flush=True)  # noqa: E731
+    split = args.classes > 1 and not args.no_split
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        w2, Qr, Ql, health = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
-                                                       progress=lambda line: print(line, flush=True))
+        if split:
+            w2, Qr, Ql, health = modal._constrained_by_class(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
+                                                             "realify", "band", say, classes)
+        else:
+            w2, Qr, Ql, health = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
+                                                           method="band", progress=say)
     wall = time.perf_counter() - t0
     peak_gb = self_peak_rss_gb()
     keys = ("modes_kept", "constraint_rank", "band_solver_slices", "band_solver_overlap_checked",
             "band_solver_overlap_mismatch", "orthogonality_error", "stiffness_error_rel",
             "constraint_residual_rel", "n_complex_realified", "band_solver_seconds")
     record = dict(benchmark="fix_band_thesis", modes_in=args.modes, rows=args.rows, f_band_hz=args.f_band,
-                  skew=args.skew, seed=args.seed, wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
+                  skew=args.skew, seed=args.seed, classes=args.classes, split=split,
+                  slice_modes=args.slice_modes or "rule", wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
                   health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
     append_record(record)

@@ -19,7 +19,7 @@ eigenpairs) and adds, per symmetry class:
 1. Loads ``F = E_sel^T`` (full DOFs x n_f): ``E_sel`` are the rows of the face
    operator (:func:`railvib.soil.face_operator`) of the kept DOFs nearest to a
    lattice of spacing ``constraint_spacing_m`` on each of the six faces, all three
-   components (:func:`load_points`: the rule of :func:`railvib.ground.thin_points`
+   components (:func:`load_points`: the rule of :func:`railvib.lattice.thin_points`
    applied both per face group and per face plane, ties included, so that it
    contains the points :func:`railvib.ground.interface_constraints` and
    :func:`railvib.ground.fixing_constraints` pick on a single block). Matching
@@ -85,7 +85,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from railvib import fdgrid, soil
-from railvib.ground import lattice_distances, thin_points
+from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
 from railvib.modalset import ModalSet
 
 log = logging.getLogger(__name__)
@@ -104,29 +104,12 @@ class EnrichmentWarning(RuntimeWarning):
     """Complex or negative enrichment Ritz values were dropped, or ranks disagreed."""
 
 
-def _nearest_with_ties(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacing_m: float,
-                       tol_m: float = 1e-9) -> np.ndarray:
-    """:func:`railvib.ground.thin_points`, plus every DOF tied with the nearest one.
-
-    Same lattice (per component, spanning the points' extent along ``axes``); where
-    several DOFs are equally near a lattice node (within ``tol_m``), all are returned,
-    so the result contains ``thin_points``' choice whatever its tie-breaking order.
-    """
-    keep = [np.asarray(thin_points(coords, comp, axes, spacing_m))]
-    for c in np.unique(comp):
-        idx = np.flatnonzero(comp == c)
-        d = lattice_distances(coords[idx][:, axes], spacing_m)
-        near = d <= d.min(axis=0)[None, :] + tol_m
-        keep.append(idx[np.flatnonzero(near.any(axis=1))])
-    return np.unique(np.concatenate(keep))
-
-
 def load_points(face: np.ndarray, coords: np.ndarray, comp: np.ndarray, spacing_m: float,
                 tol_m: float = 1e-6) -> np.ndarray:
     """Enrichment load DOFs: kept face DOFs nearest to a lattice of spacing ``spacing_m``.
 
     For each of the six faces, all three components, the union of two selections
-    with the lattice rule of :func:`railvib.ground.thin_points` (ties included):
+    with the lattice rule of :func:`railvib.lattice.thin_points` (ties included):
 
     * over the face's own DOFs (group ``face_*``: the rule of
       :func:`railvib.ground.interface_constraints`), and
@@ -162,7 +145,7 @@ def load_points(face: np.ndarray, coords: np.ndarray, comp: np.ndarray, spacing_
         plane = lo[normal] if side == 0 else hi[normal]
         for idx in (np.flatnonzero(face == j), np.flatnonzero(np.abs(coords[:, normal] - plane) < tol_m)):
             if idx.size:
-                out.append(idx[_nearest_with_ties(coords[idx], comp[idx], axes, spacing_m)])
+                out.append(idx[thin_points(coords[idx], comp[idx], axes, spacing_m, LATTICE_TIE_TOL_M)])
     return np.unique(np.concatenate(out))
 
 

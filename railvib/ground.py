@@ -17,6 +17,10 @@ Geometry of the chain, on the modal sets of free-free layer blocks
    ``c_t = rho V_S A`` along it, A the tributary area of the face point.
 5. :func:`surface_points` picks the ground-surface DOFs nearest to given points
    (receivers, track-ground interface).
+6. :func:`y_mirror_classes` gives the parity of every mode about the mid-plane
+   y = L_y / 2 when the rows to impose are mirror-invariant, so that the coupling,
+   fixing and damping problems split into an even and an odd one
+   (:mod:`railvib.mirror`; the ground keeps this symmetry until the track is added).
 
 The modal operations themselves (couple, fix, damp, add_dampers) live in
 :mod:`railvib.modal`; this module only builds their matrices.
@@ -31,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from railvib import mirror
+from railvib.lattice import LATTICE_TIE_TOL_M, lattice_distances, thin_points  # noqa: F401 (re-exported)
 from railvib.modalset import ModalSet
 
 
@@ -137,39 +143,13 @@ def interface_constraints(upper: ModalSet, lower: ModalSet, *, spacing_m: float 
     if ia.size == 0:
         raise ValueError("the layers share no interface points: their in-plane grids or depths differ")
     ia, ib = ia_face[ia], ib_face[ib]
-    keep = thin_points(upper.coords[ia], upper.component[ia], (0, 1), spacing_m)
+    keep = thin_points(upper.coords[ia], upper.component[ia], (0, 1), spacing_m, LATTICE_TIE_TOL_M)
     ia, ib = ia[keep], ib[keep]
     n = ia.size
     rows = np.arange(n)
     ca = sp.csr_matrix((np.ones(n), (rows, ia)), shape=(n, upper.ndof))
     cb = sp.csr_matrix((np.ones(n), (rows, ib)), shape=(n, lower.ndof))
     return ca, cb
-
-
-def thin_points(coords: np.ndarray, comp: np.ndarray, axes: tuple, spacing_m: float | None) -> np.ndarray:
-    """Indices of the points nearest to a lattice of the given spacing, per component.
-
-    The thesis' reduced set of constraint points (Sec. 3.10): on a face (in-face
-    ``axes``), for each displacement component, the DOF nearest to each node of a
-    regular lattice of spacing ``spacing_m`` spanning the face. ``None`` keeps all.
-    """
-    if spacing_m is None:
-        return np.arange(coords.shape[0])
-    keep = []
-    for c in np.unique(comp):
-        idx = np.flatnonzero(comp == c)
-        d = lattice_distances(coords[idx][:, axes], spacing_m)
-        keep.append(idx[np.unique(np.argmin(d, axis=0))])
-    return np.sort(np.concatenate(keep))
-
-
-def lattice_distances(pts: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Distances (n_pts, n_nodes) in m from points to the nodes of a regular lattice
-    of about ``spacing_m`` spanning their bounding box (the thesis' reduced point set)."""
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    axes_pts = [np.linspace(l, h, max(2, int(round((h - l) / spacing_m)) + 1)) for l, h in zip(lo, hi)]
-    lattice = np.stack(np.meshgrid(*axes_pts, indexing="ij"), axis=-1).reshape(-1, pts.shape[1])
-    return np.linalg.norm(pts[:, None, :] - lattice[None, :, :], axis=2)
 
 
 def fixing_constraints(ms: ModalSet, *, size_y_m: float, spacing_m: float | None = None,
@@ -192,7 +172,7 @@ def fixing_constraints(ms: ModalSet, *, size_y_m: float, spacing_m: float | None
         for mask, axes in (((np.abs(y[block]) < tol), (0, 2)), ((np.abs(y[block] - size_y_m) < tol), (0, 2)),
                            (((np.abs(x[block]) < tol) & (ms.component[block] == 0)), (1, 2))):
             idx = block[mask]
-            parts.append(idx[thin_points(ms.coords[idx], ms.component[idx], axes, spacing_m)])
+            parts.append(idx[thin_points(ms.coords[idx], ms.component[idx], axes, spacing_m, LATTICE_TIE_TOL_M)])
     idx = np.unique(np.concatenate(parts))
     return sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, ms.ndof))
 
@@ -297,6 +277,69 @@ def surface_points(ms: ModalSet, points_xy_m: np.ndarray, components=(0, 1, 2), 
     return out, dist
 
 
+def y_mirror_classes(sets: list, C, weights=None) -> tuple[np.ndarray | None, dict]:
+    """Parity of every mode of the stacked sets under the mirror y -> y_min + y_max - y.
+
+    Parameters
+    ----------
+    sets : list of ModalSet or DampedModalSet
+        Their DOFs concatenated are the columns of ``C``; each set's DOFs must be
+        mirror-symmetric on their own (a layer block, the coupled ground).
+    C : (n_rows, sum of ndof) sparse
+        Constraint or damper rows.
+    weights : ndarray (n_rows,), optional
+        Row weights that must be symmetric too (damper coefficients).
+
+    Returns
+    -------
+    classes : ndarray of int8 (sum of n_modes,) or None
+        +1 / -1 per mode (right and left shapes agree), or ``None`` when the split
+        would not be exact: a DOF set that is not symmetric, a mode of no definite
+        parity, or rows the mirror does not map onto themselves.
+    info : dict
+        ``{"mirror_split": bool, "reason" or "n_even", "n_odd", "parity_residual"}``.
+    """
+    ys = np.concatenate([ms.coords[:, 1] for ms in sets])
+    plane = 0.5 * (float(ys.min()) + float(ys.max()))
+    perms, signs, labels = [], [], []
+    residual, offset = 0.0, 0
+    for ms in sets:
+        maps = mirror.dof_mirror(ms.coords, ms.component, 1, plane)
+        if maps is None:
+            return None, {"mirror_split": False, "reason": f"DOFs not symmetric about y = {plane:.6g} m"}
+        perm, sign = maps
+        par, res = mirror.mode_parity(ms.shapes, perm, sign)
+        if not ms.is_symmetric:
+            par_l, res_l = mirror.mode_parity(ms.left, perm, sign)
+            if np.any(par_l != par):
+                return None, {"mirror_split": False, "reason": "left and right shapes of different parity"}
+            res = max(res, res_l)
+        residual = max(residual, res)
+        perms.append(perm + offset)
+        signs.append(sign)
+        labels.append(par)
+        offset += ms.ndof
+    if residual > mirror.PARITY_RTOL:
+        return None, {"mirror_split": False, "reason": f"modes of no definite parity (residual {residual:.3g})"}
+    if not mirror.rows_invariant(C, np.concatenate(perms), np.concatenate(signs), weights):
+        return None, {"mirror_split": False, "reason": "rows not mirror-invariant"}
+    classes = np.concatenate(labels)
+    return classes, {"mirror_split": True, "n_even": int(np.count_nonzero(classes > 0)),
+                     "n_odd": int(np.count_nonzero(classes < 0)), "parity_residual": residual}
+
+
+def _split_classes(sets, C, weights, split: bool, say):
+    if not split:
+        return None, {"mirror_split": False, "reason": "disabled"}
+    classes, info = y_mirror_classes(sets, C, weights)
+    if classes is None:
+        say(f"  mirror split not used: {info['reason']}")
+    else:
+        say(f"  mirror split about y = L_y/2: {info['n_even']} even and {info['n_odd']} odd modes "
+            f"(parity residual {info['parity_residual']:.2g})")
+    return classes, info
+
+
 # --------------------------------------------------------------------- chain steps
 def scaled_layer(base: ModalSet, *, E_ratio: float, rho_ratio: float, depth_m: float, name: str,
                  f_max_hz: float | None) -> ModalSet:
@@ -337,11 +380,13 @@ def interface_rows(layers: list[ModalSet], *, constraint_spacing_m: float | None
 
 
 def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing_m: float | None = None,
-                  progress=None) -> ModalSet:
+                  mirror_split: bool = True, progress=None) -> ModalSet:
     """The layers coupled at their interfaces (Sec. 3.7, Figure 5-9), modes to ``f_max_hz``.
 
     One reduction of the stacked layer coordinates (:func:`railvib.modal.join`),
-    equal to coupling layer by layer with every intermediate mode kept.
+    equal to coupling layer by layer with every intermediate mode kept. With
+    ``mirror_split`` the even and odd modes about y = L_y / 2 are reduced apart
+    when that is exact (:func:`y_mirror_classes`).
     """
     from railvib import modal
 
@@ -349,15 +394,18 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing
     C, counts = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
     say(f"coupling {len(layers)} layers: {[ms.n_modes for ms in layers]} modes, interface rows {counts}, "
         f"keeping modes <= {f_max_hz} Hz")
-    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), progress=say)
+    classes, info = _split_classes(layers, C, None, mirror_split, say)
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say)
     health = dict(ground.attrs.get("health", {}))
     health["interface_rows"] = counts
+    health["mirror"] = info
     say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}")
     return ground.replace(attrs={**ground.attrs, "health": health})
 
 
 def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
-                 constraint_spacing_m: float | None = None, progress=None) -> ModalSet:
+                 constraint_spacing_m: float | None = None, mirror_split: bool = True,
+                 progress=None) -> ModalSet:
     """The coupled ground with y = 0, y = L_y fixed and u_x = 0 on x = 0 (Secs. 3.8, 5.4).
 
     Coupling and fixing rows are imposed in one reduction of the stacked layer
@@ -366,7 +414,8 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     at any band would need many more modes than constraints to represent a fixed face
     (measured on the default preset: 5 of 750 coupled modes survived fixing).
     The fixing points are each layer's lattice (the points its enrichment was built
-    for, :func:`fixing_constraints`).
+    for, :func:`fixing_constraints`). With ``mirror_split`` the even and odd modes
+    about y = L_y / 2 are reduced apart when that is exact (:func:`y_mirror_classes`).
     """
     from railvib import modal
 
@@ -381,10 +430,11 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     C_fix = sp.vstack(fix_rows, format="csr")
     say(f"fixing the coupled ground: {[ms.n_modes for ms in layers]} layer modes, interface rows {counts}, "
         f"fixing rows {C_fix.shape[0]}, keeping modes <= {f_max_hz} Hz")
-    ground = modal.join(layers, sp.vstack([C_int, C_fix], format="csr"), f_max_hz,
-                        names=_layer_names(layers), progress=say)
+    C = sp.vstack([C_int, C_fix], format="csr")
+    classes, info = _split_classes(layers, C, None, mirror_split, say)
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say)
     health = dict(ground.attrs.get("health", {}))
-    health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]))
+    health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]), mirror=info)
     say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}, "
         f"complex pairs realified {health.get('n_complex_realified', 0)} "
         f"(max |Im|/Re {health.get('max_rel_imag_realified', 0):.2g})")
@@ -392,9 +442,12 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
 
 
 def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m: float,
-                     nz_cells: int, receivers_xy_m, track_half_width_m: float):
+                     nz_cells: int, receivers_xy_m, track_half_width_m: float, mirror_split: bool = True,
+                     progress=None):
     """Add the Lysmer boundary dampers (Sec. 3.9) and record the receiver and
-    track-interface groups on the damped ground."""
+    track-interface groups on the damped ground. With ``mirror_split`` the even and
+    odd modes about y = L_y / 2 are solved apart when that is exact
+    (:func:`y_mirror_classes`; the dampers cover whole faces)."""
     from railvib import modal
 
     layers = [(m["name"], LayerMaterial(m["thickness_m"], m["youngs_modulus_pa"], m["poisson_ratio"],
@@ -403,7 +456,9 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     cells_y = max(1, round(size_y_m / spacing_m))
     c_sel, c = boundary_dampers(dms, layers, size_x_m=size_x_m, size_y_m=size_y_m,
                                 spacing_xy_m=(size_x_m / cells_x, size_y_m / cells_y), nz_cells=nz_cells)
-    out = modal.add_dampers(dms, c_sel, c)
+    say = progress or (lambda s: None)
+    classes, info = _split_classes([dms], c_sel, c, mirror_split and dms.n_jordan == 0, say)
+    out = modal.add_dampers(dms, c_sel, c, classes=classes)
     recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")
     top = out.group("face_z0")
     top = top[np.abs(out.coords[top, 2]) < 1e-6]
@@ -413,5 +468,5 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     groups["track_interface"] = under_track
     health = dict(out.attrs.get("health", {}))
     health.update(n_dampers=int(c.size), damper_total_n_s_m=float(c.sum()),
-                  receiver_offset_max_m=float(dist.max()))
+                  receiver_offset_max_m=float(dist.max()), mirror=info)
     return out.replace(groups=groups, attrs={**out.attrs, "health": health})

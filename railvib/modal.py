@@ -288,7 +288,29 @@ def _bordered_factor(omega2, R_r, R_l):
 
 
 #: Most constrained eigenvalues sought per slice of the band solver.
-BAND_SLICE_MODES = 600
+BAND_SLICE_MODES = 400
+#: Fewest eigenvalues per slice, and the size ``n r`` (modes x constraint rows) up to
+#: which slices that small are used (see :func:`_band_slice_modes`).
+BAND_SLICE_MODES_MIN = 40
+BAND_SLICE_SMALL_NR = 3.0e6
+
+
+def _band_slice_modes(n: int, r: int) -> int:
+    """Eigenvalues per slice of the band solver for n modes and r constraint rows.
+
+    ARPACK's own work grows faster than linearly with the slice (its basis holds 1.5 k
+    + 20 vectors), while a bordered solve costs O(n r). Small problems therefore want
+    small slices, large ones larger slices. Measured on the synthetic problem of
+    ``benchmarks/fix_band_thesis.py`` (non-symmetric, whole band to 89 Hz, 2026-12-12):
+    3,750 modes and 500 rows, 1,514 eigenvalues: 24.6 s with k = 40, 43.0 s (80), 67.6 s
+    (120), 83.7 s (200), 105 s (350), about 140 s (600); 15,000 modes and 2,000 rows,
+    first slice: 0.84 s per accepted eigenpair with k = 40, 0.51 s with k = 120, about
+    0.5 s with k = 400. On the default reference ground (6,072 modes, 820 rows, split
+    in two mirror classes) fix_ground took 10.9 s (k = 40), 9.3 s (80), 34.9 s (600).
+    Rule: ``k = 40 n r / 3e6``, clipped to [BAND_SLICE_MODES_MIN, BAND_SLICE_MODES].
+    """
+    k = BAND_SLICE_MODES_MIN * n * r / BAND_SLICE_SMALL_NR
+    return int(min(max(k, BAND_SLICE_MODES_MIN), BAND_SLICE_MODES))
 #: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
 #: ARPACK: the block method (4x cheaper per vector here) failed to converge the
 #: first 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows:
@@ -300,8 +322,8 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     """The constrained band by spectrum slicing of the bordered problem.
 
     Shift-invert Arnoldi (:func:`railvib.eigen.sliced_spectrum`, Krylov method
-    :data:`BAND_KRYLOV`) on :func:`_bordered_factor`, in slices of at most
-    :data:`BAND_SLICE_MODES` eigenvalues. The first slice asks for ``k0`` (the free
+    :data:`BAND_KRYLOV`) on :func:`_bordered_factor`, in slices of
+    :func:`_band_slice_modes` eigenvalues. The first slice asks for ``k0`` (the free
     modes in the band plus a margin: the constrained eigenvalues interlace above the
     free ones), so a band that fits in one slice is found in one.
 
@@ -312,7 +334,7 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
 
     n = omega2.size
     scale = max(float(np.abs(omega2).max()), 1.0)
-    k_max = int(min(max(k0, 20), BAND_SLICE_MODES, n - 2))
+    k_max = int(min(max(k0, 20), _band_slice_modes(n, R_r.shape[0]), BAND_SLICE_MODES, n - 2))
     # first shift at -1 % of the band, not just below 0: the free rigid modes at 0 would
     # make the Schur complement ill-conditioned (constraint residual 1e-10 at -1e-6)
     band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
@@ -565,6 +587,75 @@ def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, hea
     return w2, Qr, Ql, _result_health(health, S_r, s_r_full, Qr, w2)
 
 
+#: Health figures that add up over independent symmetry classes (the rest: the maximum
+#: over the classes for numbers, per class only for anything else).
+_CLASS_SUM_KEYS = ("modes_in", "n_constraints", "constraint_rank", "left_constraint_rank", "modes_kept",
+                   "n_rigid", "n_complex_dropped", "n_complex_realified", "band_solver_slices",
+                   "band_solver_overlap_checked", "band_solver_overlap_mismatch", "band_solver_seconds",
+                   "entries_passed_through", "state_size", "n_real_eigenvalues", "n_jordan",
+                   "n_jordan_touched")
+
+
+def _check_classes(classes, n: int, name: str) -> np.ndarray:
+    labels = np.asarray(classes).reshape(-1)
+    if labels.size != n or not np.issubdtype(labels.dtype, np.integer):
+        raise ValueError(f"{name} must hold one integer symmetry-class label per input mode ({n}); got "
+                         f"{labels.size} labels of dtype {labels.dtype}")
+    return labels
+
+
+def _merge_class_health(per_class: dict) -> dict:
+    """One health dict from the health of independent classes: counts summed,
+    errors and other numbers maximised, a summary per class under ``symmetry_classes``."""
+    keys = set.intersection(*(set(h) for h in per_class.values())) if per_class else set()
+    out = {}
+    for key in sorted(keys):
+        vals = [h[key] for h in per_class.values()]
+        if key in _CLASS_SUM_KEYS and all(isinstance(v, (int, float)) for v in vals):
+            out[key] = sum(vals)
+        elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            out[key] = max(vals)
+        elif all(v == vals[0] for v in vals):
+            out[key] = vals[0]
+    out["symmetry_classes"] = {str(k): {"modes_in": int(h.get("modes_in", 0)),
+                                        "modes_kept": int(h.get("modes_kept", 0)),
+                                        "constraint_rank": h.get("constraint_rank")}
+                               for k, h in per_class.items()}
+    return out
+
+
+def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, method, progress, labels):
+    """:func:`_constrained_modes` per symmetry class, merged (ascending eigenvalues).
+
+    Exact when the constraint rows couple no two classes (their row space is the sum of
+    the classes' row spaces), e.g. mirror-invariant rows on modes of definite parity
+    (:mod:`railvib.mirror`). Each class's problem has its modes only, so a bordered
+    solve costs ``n_c r`` and the class's band needs fewer slices.
+    """
+    say = progress or (lambda s: None)
+    n = omega2.size
+    parts, per_class = [], {}
+    for lab in np.unique(labels):
+        idx = np.flatnonzero(labels == lab)
+        say(f"symmetry class {lab}: {idx.size} of {n} input modes")
+        w2_c, Qr_c, Ql_c, h_c = _constrained_modes(omega2[idx], S_r[:, idx], None if S_l is None else S_l[:, idx],
+                                                   w2_max, rank_rtol, complex_pairs, method, progress)
+        parts.append((idx, w2_c, Qr_c, Ql_c))
+        per_class[int(lab)] = h_c
+    k = sum(p[1].size for p in parts)
+    w2 = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0)
+    Qr = np.zeros((n, k))
+    Ql = None if S_l is None else np.zeros((n, k))
+    col = 0
+    for idx, w2_c, Qr_c, Ql_c in parts:
+        Qr[idx, col:col + w2_c.size] = Qr_c
+        if Ql is not None:
+            Ql[idx, col:col + w2_c.size] = Ql_c
+        col += w2_c.size
+    order = np.argsort(w2, kind="stable")
+    return w2[order], Qr[:, order], None if Ql is None else Ql[:, order], _merge_class_health(per_class)
+
+
 def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(w2, 0.0)) / (2.0 * np.pi)
 
@@ -755,7 +846,7 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL, complex_
 
 def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = None,
          rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
-         progress=None) -> ModalSet:
+         classes=None, progress=None) -> ModalSet:
     """Constrain several modal sets at once: ``C [u_1; u_2; ...] = 0``.
 
     One reduction for what :func:`couple` and :func:`fix` do in steps: with every
@@ -779,6 +870,12 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         ``"<name>:<g>"`` per set plus the merged bare ``"<g>"``.
     rank_rtol, complex_pairs, method, progress
         As in :func:`couple`.
+    classes : array of int, shape (sum of n_modes,), optional
+        A symmetry-class label per input mode (the sets' modes in order), e.g. the
+        mirror parity of :func:`railvib.mirror.mode_parity`. The caller asserts that
+        ``C`` couples no two classes (for a mirror: the mirror maps the rows of ``C``
+        onto themselves, :func:`railvib.mirror.rows_invariant`); each class is then
+        reduced alone, which is exact and cheaper. The health records each class.
 
     Returns
     -------
@@ -805,8 +902,13 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     S_r = np.hstack([_matmul(b, ms.shapes) for b, ms in zip(blocks, sets)])
     S_l = None if symmetric else np.hstack([_matmul(b, ms.left) for b, ms in zip(blocks, sets)])
     omega2 = np.concatenate([ms.omega_rad_s ** 2 for ms in sets])
-    w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
-                                            complex_pairs, method, progress)
+    if classes is None:
+        w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                                complex_pairs, method, progress)
+    else:
+        labels = _check_classes(classes, omega2.size, "classes")
+        w2, Qr, Ql, health = _constrained_by_class(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                                   complex_pairs, method, progress, labels)
     mode_off = np.concatenate([[0], np.cumsum([ms.n_modes for ms in sets])]).astype(int)
     shapes = np.vstack([ms.shapes @ Qr[mode_off[i]:mode_off[i + 1]] for i, ms in enumerate(sets)])
     left = None if symmetric else np.vstack([ms.left @ Ql[mode_off[i]:mode_off[i + 1]]
@@ -1370,7 +1472,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
                           jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
 
 
-def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
+def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
     """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
 
     The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
@@ -1401,6 +1503,13 @@ def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
         Damper DOF map (dimensionless).
     c : array, shape (n_d,)
         Damper coefficients, N s/m, >= 0.
+    classes : array of int, shape (dms.n_modes,), optional
+        A symmetry-class label per mode (e.g. the mirror parity of
+        :func:`railvib.mirror.mode_parity`). The caller asserts that the dampers
+        couple no two classes (the mirror maps the weighted rows ``sqrt(c) C`` onto
+        themselves, :func:`railvib.mirror.rows_invariant`); each class is then solved
+        alone: two problems of half the size cost a quarter of one. Not for sets with
+        Jordan (rigid) modes.
 
     Returns
     -------
@@ -1414,6 +1523,12 @@ def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         bad = c[~np.isfinite(c) | (c < 0)]
         raise ValueError(f"c (damper coefficients, N s/m) must be finite and >= 0; got {bad[:5].tolist()}")
+    if classes is not None:
+        labels = _check_classes(classes, dms.n_modes, "classes")
+        if dms.n_jordan:
+            raise ValueError(f"classes: a damped set with Jordan (rigid) modes cannot be split by class; got "
+                             f"n_jordan = {dms.n_jordan} (pass classes=None)")
+        return _dampers_by_class(dms, C, c, labels)
     sym = dms.is_symmetric
     sq = np.sqrt(c)[:, None]
     # -------- which entries / Jordan combinations are touched by the dampers
@@ -1492,3 +1607,23 @@ def add_dampers(dms: DampedModalSet, C, c) -> DampedModalSet:
                        left_shapes=None if sym else W_out[:, order],
                        jordan_shapes=JU_p, jordan_left_shapes=None if sym else JW_p, jordan_sigma=Js_p,
                        attrs=attrs)
+
+
+def _dampers_by_class(dms: DampedModalSet, C, c: np.ndarray, labels: np.ndarray) -> DampedModalSet:
+    """:func:`add_dampers` per symmetry class, merged (ordered by ``|lambda|``)."""
+    parts, per_class = [], {}
+    for lab in np.unique(labels):
+        idx = np.flatnonzero(labels == lab)
+        sub = dms.replace(eigenvalues=dms.eigenvalues[idx], shapes=dms.shapes[:, idx],
+                          left_shapes=None if dms.is_symmetric else dms.left_shapes[:, idx])
+        res = add_dampers(sub, C, c)
+        parts.append(res)
+        per_class[int(lab)] = res.attrs["health"]
+    lam = np.concatenate([p.eigenvalues for p in parts])
+    order = np.argsort(np.abs(lam), kind="stable")
+    shapes = np.hstack([p.shapes for p in parts])[:, order]
+    left = None if dms.is_symmetric else np.hstack([p.left_shapes for p in parts])[:, order]
+    attrs = dict(parts[0].attrs)
+    attrs["provenance"] = dict(attrs["provenance"], classes=len(parts))
+    attrs["health"] = _merge_class_health(per_class)
+    return parts[0].replace(eigenvalues=lam[order], shapes=shapes, left_shapes=left, attrs=attrs)

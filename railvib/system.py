@@ -5,7 +5,7 @@ dampers) are coupled by :func:`railvib.modal.couple_damped` at the track's botto
 surface: each selected ground surface DOF (component c at (x, y), z = 0) equals the
 track's bottom displacement of the same component interpolated bilinearly at (x, y)
 on the track's (structured) bottom node grid. As in Sec. 3.10 the constraints are
-taken at a reduced point set (:func:`railvib.ground.thin_points`, spacing
+taken at a reduced point set (:func:`railvib.lattice.thin_points`, spacing
 ``constraint_spacing_m``), fewer than the modes of either side.
 
 Coordinates: x lateral from the track centre line (symmetry plane x = 0), y along the
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from railvib.ground import thin_points
+from railvib.lattice import thin_points
 
 __all__ = ["track_ground_constraints", "couple_track_ground", "ModalIRF", "modal_irf"]
 

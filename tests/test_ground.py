@@ -32,7 +32,7 @@ import scipy.sparse as sp
 from scipy.signal import hilbert
 from threadpoolctl import threadpool_limits
 
-from railvib import eigen, fdgrid, ground, irf, modal
+from railvib import eigen, fdgrid, ground, irf, mirror, modal
 from railvib.modal import SpectrumWarning
 from railvib.soil import face_operator, layer_modes
 
@@ -454,14 +454,9 @@ def _lysmer_face(ms, group, axis, bounds, spacing, mat):
 
 def _x_parity(ms, lx):
     """Parity of each mode under the mirror x -> lx - x (u_x changes sign)."""
-    tol = 1e-6
-    key = {(round((lx - x) / tol), round(y / tol), round(z / tol), int(c)): i
-           for i, ((x, y, z), c) in enumerate(zip(ms.coords, ms.component))}
-    mirror = np.array([key[(round(x / tol), round(y / tol), round(z / tol), int(c))]
-                       for (x, y, z), c in zip(ms.coords, ms.component)])
-    sign = np.where(ms.component == 0, -1.0, 1.0)
+    perm, sign = mirror.dof_mirror(ms.coords, ms.component, 0, lx / 2)
     phi = ms.shapes
-    return np.einsum("ir,ir->r", phi, sign[:, None] * phi[mirror]) / np.einsum("ir,ir->r", phi, phi)
+    return np.einsum("ir,ir->r", phi, sign[:, None] * phi[perm]) / np.einsum("ir,ir->r", phi, phi)
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,6 @@
 """couple() and fix() against directly assembled / directly constrained systems."""
 
+import re
 import warnings
 
 import numpy as np
@@ -541,7 +542,8 @@ def test_band_solver_in_several_slices_equals_dense(skew, krylov, monkeypatch):
                                                   progress=lines.append)
     assert hb["band_solver_slices"] >= 4 and hb["band_solver_overlap_checked"] > 0
     assert hb["band_solver_overlap_mismatch"] == 0
-    assert sum("band solver: slice" in line for line in lines) == hb["band_solver_slices"]
+    # one numbered line per slice ("slice kept beyond the gap" re-reports one of them)
+    assert sum(re.search(r"band solver: slice \d+:", line) is not None for line in lines) == hb["band_solver_slices"]
     assert wd.size == wb.size
     el = wd > 0
     assert np.max(np.abs(wb[el] - wd[el]) / wd[el]) < 1e-9
@@ -580,3 +582,10 @@ def test_join_equals_couple_then_fix():
         modal.join([a, b], C, f_max, names=["a", "a"])
     with pytest.raises(ValueError, match="columns but the modal set has ndof"):
         modal.join([a, b], C[:, :-1], f_max)
+
+
+def test_band_slice_size_grows_with_the_problem_and_is_clipped():
+    k = [modal._band_slice_modes(n, r) for n, r in ((3_000, 400), (7_500, 1_000), (15_000, 2_000), (60_000, 8_000))]
+    assert k[0] == modal.BAND_SLICE_MODES_MIN
+    assert k == sorted(k) and k[1] > k[0]
+    assert k[-1] == modal.BAND_SLICE_MODES

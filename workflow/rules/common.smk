@@ -113,8 +113,8 @@ def study_grounds(study):
 
 
 # ------------------------------------------------------------------ ground chain (Sec. 5.4)
-GROUND_CODE = code_hash("ground", "modal", "modalset", "h5io")
-LAYER_CODE = code_hash("stencils", "fdgrid", "eigen", "soil", "enrich", "modalset", "h5io")
+GROUND_CODE = code_hash("ground", "lattice", "mirror", "modal", "eigen", "modalset", "h5io")
+LAYER_CODE = code_hash("stencils", "fdgrid", "eigen", "soil", "enrich", "lattice", "modalset", "h5io")
 
 
 def enrichment_on():
@@ -300,7 +300,7 @@ def track_file(study, case):
 
 
 # ------------------------------------------------------------------ track-ground system and response (Sec. 5.4-5.6)
-SYSTEM_CODE = code_hash("system", "modal", "modalset", "h5io")
+SYSTEM_CODE = code_hash("system", "lattice", "modal", "modalset", "h5io")
 RESPONSE_CODE = code_hash("response", "system", "vehicle", "contact", "unevenness", "h5io")
 INDICATOR_CODE = code_hash("indicators", "results", "response")
 

@@ -1,0 +1,144 @@
+"""Mirror symmetry of a modal model about a plane normal to one axis.
+
+Why
+---
+The ground of the chain is symmetric about its mid-plane y = L_y / 2 until the track
+is added (thesis Sec. 5.4: both y faces fixed, dampers on whole faces, layers of
+uniform material). Every layer mode is then even or odd under the mirror (the layer
+eigen-analysis solves the mirror classes separately), and a constraint or damper set
+that the mirror maps onto itself couples no even mode to an odd one. The coupled,
+fixed and damped problems then split into two independent problems of about half
+the size (:func:`railvib.modal.join` and :func:`railvib.modal.add_dampers`, argument
+``classes``). This module finds the DOF map of the mirror, the parity of each mode
+and whether a row set is invariant.
+
+The mirror ``P`` maps the displacement field ``u`` to ``(P u)_i = s_i u_{p(i)}``, where
+``p(i)`` is the DOF at the mirrored point with the same component and ``s_i = -1`` for
+the component normal to the plane, ``+1`` otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+#: Parity residual (relative) above which a mode counts as neither even nor odd.
+PARITY_RTOL = 1e-6
+
+
+def dof_mirror(coords: np.ndarray, component: np.ndarray, axis: int, plane_m: float,
+               tol_m: float = 1e-6) -> tuple[np.ndarray, np.ndarray] | None:
+    """DOF map of the mirror about the plane ``x_axis = plane_m``.
+
+    Parameters
+    ----------
+    coords : ndarray (ndof, 3), m
+    component : ndarray (ndof,) of 0, 1, 2
+    axis : int
+        Normal of the mirror plane (0 x, 1 y, 2 z).
+    plane_m : float
+        Position of the plane along ``axis``, m.
+    tol_m : float
+        Distance in m within which two points coincide.
+
+    Returns
+    -------
+    (perm, sign) or None
+        ``perm`` (ndof,) int: the DOF at the mirrored point, same component (where a
+        point carries several DOFs of a component, as the shared interface points of
+        stacked blocks do, the j-th in DOF order maps to the j-th);
+        ``sign`` (ndof,): -1 for the component along ``axis``, +1 otherwise.
+        ``None`` when some DOF has no mirror partner (the DOF set is not symmetric).
+    """
+    if axis not in (0, 1, 2):
+        raise ValueError(f"axis must be 0, 1 or 2; got {axis!r}")
+    coords = np.asarray(coords, dtype=float)
+    comp = np.asarray(component).astype(np.int64)
+    mirrored = coords.copy()
+    mirrored[:, axis] = 2.0 * plane_m - mirrored[:, axis]
+    key = lambda c: [tuple(r) for r in np.column_stack([np.round(c / tol_m).astype(np.int64), comp])]
+    # a point may carry several DOFs of one component (stacked blocks share their
+    # interface points): the j-th occurrence maps to the j-th occurrence of the mirror
+    index: dict = {}
+    rank = np.empty(comp.size, dtype=np.int64)
+    for i, k in enumerate(key(coords)):
+        rank[i] = len(index.setdefault(k, []))
+        index[k].append(i)
+    perm = np.full(comp.size, -1, dtype=np.int64)
+    for i, k in enumerate(key(mirrored)):
+        hits = index.get(k, ())
+        if len(hits) > rank[i]:
+            perm[i] = hits[rank[i]]
+    if perm.size and (perm.min() < 0 or np.any(perm[perm] != np.arange(perm.size))):
+        return None
+    return perm, np.where(comp == axis, -1.0, 1.0)
+
+
+def mode_parity(shapes: np.ndarray, perm: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, float]:
+    """Parity (+1 even, -1 odd) of each column of ``shapes`` under the mirror.
+
+    Parameters
+    ----------
+    shapes : ndarray (ndof, n), real or complex
+    perm, sign : from :func:`dof_mirror`
+
+    Returns
+    -------
+    parity : ndarray (n,) of int8
+    residual : float
+        ``max_j ||P phi_j - parity_j phi_j|| / ||phi_j||``: round-off for a symmetric
+        model whose modes were computed per mirror class.
+    """
+    if shapes.shape[1] == 0:
+        return np.zeros(0, dtype=np.int8), 0.0
+    mirrored = sign[:, None] * shapes[perm]
+    proj = np.einsum("ij,ij->j", np.conj(shapes), mirrored).real
+    parity = np.where(proj >= 0.0, 1, -1).astype(np.int8)
+    norm = np.maximum(np.linalg.norm(shapes, axis=0), np.finfo(float).tiny)
+    residual = float((np.linalg.norm(mirrored - parity * shapes, axis=0) / norm).max())
+    return parity, residual
+
+
+def rows_invariant(C, perm: np.ndarray, sign: np.ndarray, weights: np.ndarray | None = None,
+                   rtol: float = 1e-12) -> bool:
+    """Whether the mirror maps the set of rows of ``C`` onto itself (each row up to sign).
+
+    Then ``C u = 0`` holds for ``u`` if and only if it holds for ``P u``, so the even
+    and odd parts of a constrained field are constrained separately; with row
+    ``weights`` (e.g. damper coefficients) the weighted rows are compared, so that
+    ``C^T diag(w) C`` commutes with ``P``.
+
+    Parameters
+    ----------
+    C : (n_rows, ndof) sparse or dense
+    perm, sign : from :func:`dof_mirror`
+    weights : ndarray (n_rows,), optional
+    rtol : float
+        Relative tolerance on the entries (rows are compared after rounding).
+    """
+    C = sp.csr_matrix(C)
+    if C.shape[0] == 0:
+        return True
+    if weights is not None:
+        C = sp.diags(np.asarray(weights, dtype=float)) @ C
+        C = sp.csr_matrix(C)
+    C.eliminate_zeros()
+    C.sort_indices()
+    scale = float(abs(C).max()) or 1.0
+    q = rtol * scale
+
+    def canonical(cols, vals):
+        order = np.argsort(cols, kind="stable")
+        cols, vals = cols[order], vals[order]
+        if vals.size and vals[0] < 0:
+            vals = -vals
+        return tuple(cols.tolist()) + tuple(np.round(vals / q).astype(np.int64).tolist())
+
+    rows = set()
+    mirrored = []
+    for i in range(C.shape[0]):
+        cols = C.indices[C.indptr[i]:C.indptr[i + 1]]
+        vals = C.data[C.indptr[i]:C.indptr[i + 1]]
+        rows.add(canonical(cols, vals))
+        mirrored.append(canonical(perm[cols], vals * sign[cols]))
+    return all(m in rows for m in mirrored)

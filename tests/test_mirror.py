@@ -1,0 +1,161 @@
+"""The y-mirror split of the ground chain (railvib.mirror; railvib.ground.y_mirror_classes).
+
+The split is exact only if the rows imposed couple no even mode to an odd one, so each
+check compares the split reduction with the unsplit one of the same problem (a
+small non-symmetric W-AFDA ground: right and left shapes), and the detection with
+hand-made DOF sets and rows where the answer is known.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from threadpoolctl import threadpool_limits
+
+from railvib import ground, irf, mirror, modal
+from railvib.soil import layer_modes
+
+E, NU, RHO = 200e6, 0.3, 2000.0
+SIZE_XY = (2.4, 3.2)             # plan, m
+SPACING = (0.4, 0.4, 0.2)        # m
+LATTICE_M = 0.8                  # constraint lattice, m: about half the face DOFs
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_blas_thread():
+    with threadpool_limits(limits=1):
+        yield
+
+
+def _points():
+    """DOFs on a 3 x 4 point grid (y = 0, 1, 2, 3 m), components 0..2, plus a second
+    DOF set at the same points (the shared interface of two stacked blocks)."""
+    x, y = np.meshgrid([0.0, 0.5, 1.0], [0.0, 1.0, 2.0, 3.0], indexing="ij")
+    pts = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    coords = np.repeat(pts, 3, axis=0)
+    comp = np.tile([0, 1, 2], pts.shape[0])
+    return np.vstack([coords, coords]), np.concatenate([comp, comp])
+
+
+def test_dof_mirror_maps_points_components_and_repeated_points():
+    coords, comp = _points()
+    perm, sign = mirror.dof_mirror(coords, comp, 1, 1.5)
+    assert np.array_equal(perm[perm], np.arange(comp.size))               # an involution
+    assert np.allclose(coords[perm, 1], 3.0 - coords[:, 1])
+    assert np.array_equal(comp[perm], comp)
+    half = comp.size // 2
+    assert np.all((perm < half) == (np.arange(comp.size) < half))        # j-th occurrence -> j-th
+    assert np.array_equal(sign, np.where(comp == 1, -1.0, 1.0))
+    assert mirror.dof_mirror(coords, comp, 1, 1.4) is None                # plane off the middle
+    assert mirror.dof_mirror(coords[:-1], comp[:-1], 1, 1.5) is None      # a DOF without partner
+    with pytest.raises(ValueError, match="axis must be 0, 1 or 2; got 3"):
+        mirror.dof_mirror(coords, comp, 3, 1.5)
+
+
+def test_rows_invariant_accepts_mirror_closed_row_sets_only():
+    coords, comp = _points()
+    perm, sign = mirror.dof_mirror(coords, comp, 1, 1.5)
+    n = comp.size
+    i = int(np.flatnonzero((coords[:, 1] == 0.0) & (comp == 1))[0])
+    j = int(perm[i])
+    sel = modal.selection_matrix(n, [i, j])
+    assert mirror.rows_invariant(sel, perm, sign)
+    assert not mirror.rows_invariant(modal.selection_matrix(n, [i]), perm, sign)
+    assert mirror.rows_invariant(sel, perm, sign, weights=[2.0, 2.0])
+    assert not mirror.rows_invariant(sel, perm, sign, weights=[2.0, 3.0])
+    # a coupling row u_a - u_b and its mirror (u_y flips sign: the row up to sign)
+    a, b = i, i + n // 2
+    pair = sp.csr_matrix(([1.0, -1.0, 1.0, -1.0], ([0, 0, 1, 1], [a, b, perm[a], perm[b]])), shape=(2, n))
+    assert mirror.rows_invariant(pair, perm, sign)
+    assert not mirror.rows_invariant(pair[:1], perm, sign)
+
+
+def test_mode_parity_of_even_odd_and_mixed_fields():
+    coords, comp = _points()
+    perm, sign = mirror.dof_mirror(coords, comp, 1, 1.5)
+    rng = np.random.default_rng(1)
+    v = rng.standard_normal(comp.size)
+    even = v + sign * v[perm]
+    odd = v - sign * v[perm]
+    par, res = mirror.mode_parity(np.column_stack([even, odd]), perm, sign)
+    assert par.tolist() == [1, -1] and res < 1e-15
+    _, res_mixed = mirror.mode_parity(np.column_stack([even + 0.1 * odd]), perm, sign)
+    assert res_mixed > 0.05
+
+
+@pytest.fixture(scope="module")
+def layers():
+    out = []
+    for k, (t, e_ratio) in enumerate(((1.0, 1.0), (1.2, 3.0))):
+        ms = layer_modes((*SIZE_XY, t), SPACING, E * e_ratio, NU, RHO, 400.0)
+        out.append(ground.place_layer(ms, 0.0 if k == 0 else 1.0, f"L{k + 1}"))
+    return out
+
+
+def test_layer_modes_have_definite_y_parity(layers):
+    ms = layers[0]
+    assert not ms.is_symmetric                       # W-AFDA: right and left shapes differ
+    classes, info = ground.y_mirror_classes(layers, sp.csr_matrix((0, sum(m.ndof for m in layers))))
+    assert info["mirror_split"] and info["parity_residual"] < 1e-12, info
+    assert info["n_even"] + info["n_odd"] == sum(m.n_modes for m in layers)
+    assert 0.4 < info["n_even"] / classes.size < 0.6
+
+
+def _projector(ms, X):
+    return ms.shapes @ (ms.left.T @ X)
+
+
+def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
+    kw = dict(size_y_m=SIZE_XY[1], f_max_hz=150.0, constraint_spacing_m=LATTICE_M)
+    split = ground.fixed_ground(layers, mirror_split=True, **kw)
+    whole = ground.fixed_ground(layers, mirror_split=False, **kw)
+    info = split.attrs["health"]["mirror"]
+    assert info["mirror_split"], info
+    assert whole.attrs["health"]["mirror"] == {"mirror_split": False, "reason": "disabled"}
+    assert split.n_modes == whole.n_modes > 20
+    assert np.abs(split.freq_hz - whole.freq_hz).max() < 1e-9 * whole.freq_hz.max()
+    X = np.random.default_rng(0).standard_normal((split.ndof, 4))
+    p_split, p_whole = _projector(split, X), _projector(whole, X)
+    assert np.linalg.norm(p_split - p_whole) < 1e-8 * np.linalg.norm(p_whole)
+    h = split.attrs["health"]
+    assert h["constraint_rank"] == whole.attrs["health"]["constraint_rank"]
+    assert sum(c["modes_kept"] for c in h["symmetry_classes"].values()) == split.n_modes
+    # dampers on the bottom and far side: the damped state problem splits as well
+    dms = modal.damp(split, 4e-4)
+    mats = [(f"L{k + 1}", ground.LayerMaterial(t, E * r, NU, RHO)) for k, (t, r) in enumerate(((1.0, 1.0), (1.2, 3.0)))]
+    C, c = ground.boundary_dampers(dms, mats, size_x_m=SIZE_XY[0], size_y_m=SIZE_XY[1], spacing_xy_m=0.4,
+                                   nz_cells=round(1.0 / SPACING[2]))
+    classes, info = ground.y_mirror_classes([dms], C, c)
+    assert info["mirror_split"], info
+    a = modal.add_dampers(dms, C, c, classes=classes)
+    b = modal.add_dampers(dms, C, c)
+    assert a.n_modes == b.n_modes
+    assert np.abs(a.eigenvalues - b.eigenvalues).max() < 1e-9 * np.abs(b.eigenvalues).max()
+    t = np.linspace(0.0, 0.2, 101)
+    dofs = [0, split.ndof // 3, split.ndof - 1]
+    ha, hb = irf.impulse_response(a, dofs, dofs, t), irf.impulse_response(b, dofs, dofs, t)
+    assert np.abs(ha - hb).max() < 1e-8 * np.abs(hb).max()
+
+
+def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):
+    C, _ = ground.interface_rows(layers, constraint_spacing_m=LATTICE_M)
+    classes, info = ground.y_mirror_classes(layers, C)
+    assert classes is not None
+    # drop the row of one off-centre point: its mirror image is then unconstrained
+    y = np.concatenate([ms.coords[:, 1] for ms in layers])
+    cols = C.tocsr()
+    r = next(i for i in range(cols.shape[0]) if abs(y[cols.indices[cols.indptr[i]]] - SIZE_XY[1] / 2) > 0.5)
+    keep = np.setdiff1d(np.arange(C.shape[0]), [r])
+    classes, info = ground.y_mirror_classes(layers, C[keep])
+    assert classes is None and info == {"mirror_split": False, "reason": "rows not mirror-invariant"}
+
+
+def test_class_labels_are_checked():
+    ms = modal.ModalSet(freq_hz=[0.0, 1.0], shapes=np.eye(2), coords=np.zeros((2, 3)), component=[0, 1])
+    with pytest.raises(ValueError, match=r"classes must hold one integer symmetry-class label per input mode \(2\)"):
+        modal.join([ms], np.zeros((0, 2)), 0.9, classes=[1, -1, 1])
+    dms = modal.damp(ms, 1e-3)           # the rigid mode is a Jordan block
+    assert dms.n_jordan == 1
+    with pytest.raises(ValueError, match="Jordan .* cannot be split by class; got n_jordan = 1"):
+        modal.add_dampers(dms, modal.selection_matrix(2, [0]), [1.0], classes=np.ones(dms.n_modes, int))
