@@ -403,9 +403,24 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing
     return ground.replace(attrs={**ground.attrs, "health": health})
 
 
+def chain_dofs(layers: list[ModalSet]) -> np.ndarray:
+    """The stacked layer DOFs that the stages after fixing read.
+
+    The ground surface (the first layer's ``face_z0``: receivers and track interface,
+    :func:`surface_points`), every layer's far side ``face_x1`` and the last layer's
+    bottom ``face_z1`` (the absorbing dampers, :func:`boundary_dampers`). Indices into
+    the concatenated DOFs of ``layers``, sorted.
+    """
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    parts = [layers[0].group("face_z0")]
+    parts += [ms.group("face_x1") + off for ms, off in zip(layers, offsets)]
+    parts.append(layers[-1].group("face_z1") + offsets[-2])
+    return np.unique(np.concatenate(parts)).astype(np.int64)
+
+
 def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
                  constraint_spacing_m: float | None = None, mirror_split: bool = True,
-                 progress=None) -> ModalSet:
+                 dofs: str = "all", progress=None) -> ModalSet:
     """The coupled ground with y = 0, y = L_y fixed and u_x = 0 on x = 0 (Secs. 3.8, 5.4).
 
     Coupling and fixing rows are imposed in one reduction of the stacked layer
@@ -416,7 +431,11 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     The fixing points are each layer's lattice (the points its enrichment was built
     for, :func:`fixing_constraints`). With ``mirror_split`` the even and odd modes
     about y = L_y / 2 are reduced apart when that is exact (:func:`y_mirror_classes`).
+    ``dofs="chain"`` keeps only the DOFs the later stages read (:func:`chain_dofs`:
+    surface, far side, bottom), ``"all"`` every stacked layer DOF.
     """
+    if dofs not in ("all", "chain"):
+        raise ValueError(f"dofs must be 'all' or 'chain'; got {dofs!r}")
     from railvib import modal
 
     say = progress or (lambda s: None)
@@ -432,7 +451,9 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
         f"fixing rows {C_fix.shape[0]}, keeping modes <= {f_max_hz} Hz")
     C = sp.vstack([C_int, C_fix], format="csr")
     classes, info = _split_classes(layers, C, None, mirror_split, say)
-    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say)
+    keep = chain_dofs(layers) if dofs == "chain" else None
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, dofs=keep,
+                        progress=say)
     health = dict(ground.attrs.get("health", {}))
     health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]), mirror=info)
     say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}, "

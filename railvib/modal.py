@@ -62,7 +62,7 @@ import scipy.sparse as sp
 
 from railvib import h5io
 from railvib._checks import nonnegative, positive
-from railvib.modalset import ModalSet, check_dof_fields, read_common, write_common
+from railvib.modalset import ModalSet, check_dof_fields, dof_subset, read_common, subset_groups, write_common
 
 __all__ = [
     "DampedModalSet", "TruncationWarning", "SpectrumWarning", "scale", "couple", "fix",
@@ -846,7 +846,7 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL, complex_
 
 def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = None,
          rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
-         classes=None, progress=None) -> ModalSet:
+         classes=None, dofs=None, progress=None) -> ModalSet:
     """Constrain several modal sets at once: ``C [u_1; u_2; ...] = 0``.
 
     One reduction for what :func:`couple` and :func:`fix` do in steps: with every
@@ -876,6 +876,10 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         ``C`` couples no two classes (for a mirror: the mirror maps the rows of ``C``
         onto themselves, :func:`railvib.mirror.rows_invariant`); each class is then
         reduced alone, which is exact and cheaper. The health records each class.
+    dofs : array of int, optional
+        The concatenated DOFs to keep in the result (sorted, unique); default all.
+        The shapes are formed on these rows only, which saves memory when later
+        stages read a few faces of a large model.
 
     Returns
     -------
@@ -910,9 +914,12 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         w2, Qr, Ql, health = _constrained_by_class(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
                                                    complex_pairs, method, progress, labels)
     mode_off = np.concatenate([[0], np.cumsum([ms.n_modes for ms in sets])]).astype(int)
-    shapes = np.vstack([ms.shapes @ Qr[mode_off[i]:mode_off[i + 1]] for i, ms in enumerate(sets)])
-    left = None if symmetric else np.vstack([ms.left @ Ql[mode_off[i]:mode_off[i + 1]]
-                                             for i, ms in enumerate(sets)])
+    n_total = int(offsets[-1])
+    keep = np.arange(n_total) if dofs is None else dof_subset(dofs, n_total)
+    rows = [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(sets))]
+    shapes = np.vstack([ms.shapes[r] @ Qr[mode_off[i]:mode_off[i + 1]] for i, (ms, r) in enumerate(zip(sets, rows))])
+    left = None if symmetric else np.vstack([ms.left[r] @ Ql[mode_off[i]:mode_off[i + 1]]
+                                             for i, (ms, r) in enumerate(zip(sets, rows))])
     groups = {}
     for nm, ms, off in zip(names, sets, offsets):
         groups.update({f"{nm}:{k}": v + off for k, v in ms.groups.items()})
@@ -921,6 +928,10 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
             continue
         groups[k] = np.concatenate([ms.groups[k] + off for ms, off in zip(sets, offsets) if k in ms.groups])
     mass = (np.concatenate([ms.mass_kg for ms in sets]) if all(ms.mass_kg is not None for ms in sets) else None)
+    if dofs is not None:
+        groups = subset_groups(groups, keep, n_total)
+        mass = None if mass is None else mass[keep]
+        health["dofs_kept"] = int(keep.size)
     health.update(modes_in=[int(ms.n_modes) for ms in sets], max_input_freq_hz=tops, symmetric=bool(symmetric))
     attrs = {"provenance": {"operation": "join", "f_max_hz": f_max, "names": names,
                             "n_constraints": int(C.shape[0]), "rank_rtol": rank_rtol,
@@ -928,8 +939,8 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
                             "inputs": [ms.attrs.get("provenance", {}) for ms in sets]},
              "health": health}
     return ModalSet(freq_hz=_freq_from_w2(w2), shapes=shapes, left_shapes=left,
-                    coords=np.vstack([ms.coords for ms in sets]),
-                    component=np.concatenate([ms.component for ms in sets]),
+                    coords=np.vstack([ms.coords for ms in sets])[keep],
+                    component=np.concatenate([ms.component for ms in sets])[keep],
                     groups=groups, mass_kg=mass, attrs=attrs)
 
 

@@ -122,6 +122,16 @@ class ModalSet:
         left = None if self.left_shapes is None else self.left_shapes[:, index]
         return self.replace(freq_hz=self.freq_hz[index], shapes=self.shapes[:, index], left_shapes=left)
 
+    def select_dofs(self, index) -> "ModalSet":
+        """A new ModalSet on the DOFs ``index`` only (sorted, unique ints; groups keep
+        their members among them, renumbered)."""
+        index = dof_subset(index, self.ndof)
+        return self.replace(shapes=self.shapes[index],
+                            left_shapes=None if self.left_shapes is None else self.left_shapes[index],
+                            coords=self.coords[index], component=self.component[index],
+                            mass_kg=None if self.mass_kg is None else self.mass_kg[index],
+                            groups=subset_groups(self.groups, index, self.ndof))
+
     def below(self, f_max_hz: float) -> "ModalSet":
         """The modes with ``freq_hz <= f_max_hz``."""
         return self.select_modes(self.freq_hz <= f_max_hz)
@@ -165,6 +175,28 @@ class ModalSet:
             return cls(freq_hz=h5["freq_hz"][...], shapes=h5["shapes"][...],
                        left_shapes=h5["left_shapes"][...] if "left_shapes" in h5 else None,
                        **common)
+
+
+def dof_subset(index, ndof: int) -> np.ndarray:
+    """``index`` checked as a sorted set of DOF numbers in [0, ndof)."""
+    index = np.asarray(index)
+    if index.ndim != 1 or not np.issubdtype(index.dtype, np.integer):
+        raise ValueError(f"DOF index must be a 1-D array of int; got shape {index.shape}, dtype {index.dtype}")
+    if index.size and (index.min() < 0 or index.max() >= ndof or np.any(np.diff(index) <= 0)):
+        raise ValueError(f"DOF index must be sorted, unique and in [0, {ndof}); got {index.size} entries "
+                         f"from {index.min()} to {index.max()}")
+    return index
+
+
+def subset_groups(groups: dict, index: np.ndarray, ndof: int) -> dict:
+    """Groups renumbered onto the DOFs ``index`` (members outside it dropped)."""
+    new = np.full(ndof, -1, dtype=np.int64)
+    new[index] = np.arange(index.size)
+    out = {}
+    for name, members in groups.items():
+        mapped = new[np.asarray(members, dtype=np.int64)]
+        out[name] = mapped[mapped >= 0]
+    return out
 
 
 def check_dof_fields(ndof: int, coords, component, groups, mass_kg):

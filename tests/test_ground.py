@@ -647,3 +647,32 @@ def test_boundary_dampers_with_unequal_plan_spacings():
     for cc in range(3):
         assert c[bottom & (comp == cc)].sum() == pytest.approx(rho * (vp if cc == 2 else vs) * size[0] * size[1])
         assert c[~bottom & (comp == cc)].sum() == pytest.approx(rho * (vp if cc == 0 else vs) * size[1] * size[2])
+
+
+@pytest.mark.filterwarnings("ignore::railvib.modal.SpectrumWarning")   # one negative eigenvalue at this band
+def test_fixed_ground_on_the_chain_dofs_equals_the_full_result_there(stack):
+    """dofs="chain" forms the shapes only on the surface, far side and bottom, the DOFs
+    the later stages read; there they equal the full result's, and the groups the
+    absorbing stage and the receivers use are the same points."""
+    layers = [stack["upper"].below(300.0), stack["lower"].below(300.0)]
+    kw = dict(size_y_m=PLAN[1], f_max_hz=F_COUPLED, constraint_spacing_m=0.8)
+    full = ground.fixed_ground(layers, **kw)
+    chain = ground.fixed_ground(layers, dofs="chain", **kw)
+    keep = ground.chain_dofs(layers)
+    assert chain.ndof == keep.size < 0.7 * full.ndof
+    assert chain.attrs["health"]["dofs_kept"] == keep.size
+    assert np.array_equal(chain.freq_hz, full.freq_hz)
+    assert np.allclose(chain.shapes, full.shapes[keep], rtol=0, atol=1e-12 * np.abs(full.shapes).max())
+    assert np.allclose(chain.left, full.left[keep], rtol=0, atol=1e-12 * np.abs(full.left).max())
+    for name in ("L1:face_x1", "L2:face_x1", "L2:face_z1"):
+        assert np.array_equal(chain.coords[chain.group(name)], full.coords[full.group(name)]), name
+    top = full.group("face_z0")
+    top = top[np.abs(full.coords[top, 2]) < 1e-9]
+    top_c = chain.group("face_z0")
+    top_c = top_c[np.abs(chain.coords[top_c, 2]) < 1e-9]
+    assert np.array_equal(chain.coords[top_c], full.coords[top])
+    assert np.array_equal(chain.select_dofs(np.arange(5)).coords, chain.coords[:5])
+    with pytest.raises(ValueError, match="dofs must be 'all' or 'chain'; got 'surface'"):
+        ground.fixed_ground(layers, dofs="surface", **kw)
+    with pytest.raises(ValueError, match=r"DOF index must be sorted, unique and in \[0, "):
+        chain.select_dofs(np.array([3, 1]))

@@ -10,7 +10,7 @@ log = setup_logging(sm.log[0])
 p = dict(sm.params)
 with threadpool_limits(limits=sm.threads):
     fixed = fixed_ground([ModalSet.load(f) for f in sm.input], size_y_m=p["size_y_m"], f_max_hz=p["f_max_hz"],
-                         constraint_spacing_m=p["constraint_spacing_m"], progress=log.info)
+                         constraint_spacing_m=p["constraint_spacing_m"], dofs="chain", progress=log.info)
 section = {k: v for k, v in p.items() if k != "code"}
 with_provenance(fixed, "fix_ground", section, p["code"], inputs=list(sm.input)).save(sm.output[0])
 log.info("fixed ground: %d modes on %d DOFs", fixed.n_modes, fixed.ndof)
