@@ -12,7 +12,7 @@ recorded as such). Target (issue 3): the whole reference ground in at most 1.5 h
 
 Run by hand, on an idle machine (not part of the tests)::
 
-    python benchmarks/ground_thesis.py [--until layers|scale|fix|damp|absorbing|couple]
+    python benchmarks/ground_thesis.py [--from layers|scale|...] [--until layers|scale|fix|damp|absorbing|couple]
 
 Appends one JSON line per stage to benchmarks/results.jsonl.
 """
@@ -33,6 +33,9 @@ REPO = Path(__file__).resolve().parents[1]
 STAGES = ("layers", "scale", "fix", "damp", "absorbing", "couple")
 RULES = {"layers": "layer_eigen", "scale": "scale_layer", "fix": "fix_ground", "damp": "damp_ground",
          "absorbing": "boundary_damp_ground", "couple": "couple_ground"}
+#: Cores per stage where fewer than --cores: a thesis scaling holds a base layer
+#: (about 8 GB of shapes) and its scaled copy, so two at once would not fit in 24 GB.
+STAGE_CORES = {"scale": 1}
 
 
 def _tree_rss_bytes(pid: int) -> int:
@@ -78,12 +81,14 @@ def _targets(rule: str) -> list[str]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--from", dest="first", choices=STAGES, default=STAGES[0], help="first stage to run")
     ap.add_argument("--until", choices=STAGES, default=STAGES[-1], help="last stage to run")
     ap.add_argument("--cores", type=int, default=2)
     args = ap.parse_args()
-    for stage in STAGES[:STAGES.index(args.until) + 1]:
+    for stage in STAGES[STAGES.index(args.first):STAGES.index(args.until) + 1]:
         targets = _targets(RULES[stage])
-        cmd = ["snakemake", f"-c{args.cores}", *targets, "--configfile", "config/thesis.yaml"]
+        cores = min(args.cores, STAGE_CORES.get(stage, args.cores))
+        cmd = ["snakemake", f"-c{cores}", *targets, "--configfile", "config/thesis.yaml"]
         print(f"== {stage}: {' '.join(cmd)}", flush=True)
         code, wall, peak = _run_sampled(cmd)
         append_record(dict(benchmark="ground_thesis", stage=stage, rule=RULES[stage], targets=targets,

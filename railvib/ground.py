@@ -418,6 +418,26 @@ def chain_dofs(layers: list[ModalSet]) -> np.ndarray:
     return np.unique(np.concatenate(parts)).astype(np.int64)
 
 
+def fixing_dofs(layers: list[ModalSet], *, size_y_m: float, constraint_spacing_m: float | None = None
+                ) -> list[np.ndarray]:
+    """Per layer, the DOFs :func:`fixed_ground` with ``dofs="chain"`` reads.
+
+    The DOFs of the interface and fixing rows and those of :func:`chain_dofs`; sorted
+    indices into each layer's DOFs. The layers may be read without their modes
+    (``ModalSet.load(path, modes=False)``), so that the shapes are then read on these
+    rows only (``ModalSet.load(path, dofs=...)``): the lattice rule picks the same
+    points from the reduced sets (a face's lattice spans the face's extent, whose
+    corner DOFs are lattice points, and ties are kept), so the result is the same.
+    """
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    C_int, _ = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
+    cols = [sp.csr_matrix(C_int).indices, chain_dofs(layers)]
+    for k, ms in enumerate(layers):
+        cols.append(fixing_constraints(ms, size_y_m=size_y_m, spacing_m=constraint_spacing_m).indices + offsets[k])
+    used = np.unique(np.concatenate(cols))
+    return [used[(used >= offsets[k]) & (used < offsets[k + 1])] - offsets[k] for k in range(len(layers))]
+
+
 def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
                  constraint_spacing_m: float | None = None, mirror_split: bool = True,
                  dofs: str = "all", progress=None) -> ModalSet:

@@ -161,8 +161,18 @@ class ModalSet:
                 h5.create_dataset("left_shapes", data=self.left_shapes)
 
     @classmethod
-    def load(cls, path: str | PathLike) -> "ModalSet":
+    def load(cls, path: str | PathLike, *, dofs=None, modes: bool = True) -> "ModalSet":
         """Read a ModalSet written by :meth:`save`.
+
+        Parameters
+        ----------
+        dofs : array of int, optional
+            Read these DOFs only (sorted, unique): the rows of the shapes a later
+            stage needs, without holding the whole file in memory. Groups are
+            renumbered as in :meth:`select_dofs`.
+        modes : bool
+            ``False`` reads the DOF fields only (a set with no modes): enough to build
+            constraint rows or choose ``dofs``.
 
         Raises
         ------
@@ -172,9 +182,37 @@ class ModalSet:
         with h5io.open_stage(path, "ModalSet") as h5:
             h5io.require(h5, ("freq_hz", "shapes", "coords", "component"))
             common = read_common(h5)
-            return cls(freq_hz=h5["freq_hz"][...], shapes=h5["shapes"][...],
-                       left_shapes=h5["left_shapes"][...] if "left_shapes" in h5 else None,
-                       **common)
+            ndof = h5["shapes"].shape[0]
+            rows = None
+            if not modes:
+                freq, shapes, left = np.zeros(0), np.zeros((ndof, 0)), None
+            else:
+                rows = None if dofs is None else dof_subset(dofs, ndof)
+                freq = h5["freq_hz"][...]
+                shapes = read_rows(h5["shapes"], rows)
+                left = read_rows(h5["left_shapes"], rows) if "left_shapes" in h5 else None
+            if not modes or dofs is None:
+                return cls(freq_hz=freq, shapes=shapes, left_shapes=left, **common)
+            return cls(freq_hz=freq, shapes=shapes, left_shapes=left, coords=common["coords"][rows],
+                       component=common["component"][rows],
+                       mass_kg=None if common["mass_kg"] is None else common["mass_kg"][rows],
+                       groups=subset_groups(common["groups"], rows, ndof), attrs=common["attrs"])
+
+
+def read_rows(ds, rows: np.ndarray | None) -> np.ndarray:
+    """Rows ``rows`` (sorted, unique; ``None``: all) of a 2-D HDF5 dataset, read in
+    contiguous runs (h5py's fancy indexing is slow for thousands of scattered rows)."""
+    if rows is None:
+        return ds[...]
+    out = np.empty((rows.size, ds.shape[1]), dtype=ds.dtype)
+    if rows.size == 0:
+        return out
+    breaks = np.flatnonzero(np.diff(rows) > 1) + 1
+    start = 0
+    for stop in list(breaks) + [rows.size]:
+        out[start:stop] = ds[int(rows[start]):int(rows[stop - 1]) + 1]
+        start = stop
+    return out
 
 
 def dof_subset(index, ndof: int) -> np.ndarray:

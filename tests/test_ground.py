@@ -650,7 +650,7 @@ def test_boundary_dampers_with_unequal_plan_spacings():
 
 
 @pytest.mark.filterwarnings("ignore::railvib.modal.SpectrumWarning")   # one negative eigenvalue at this band
-def test_fixed_ground_on_the_chain_dofs_equals_the_full_result_there(stack):
+def test_fixed_ground_on_the_chain_dofs_equals_the_full_result_there(stack, tmp_path):
     """dofs="chain" forms the shapes only on the surface, far side and bottom, the DOFs
     the later stages read; there they equal the full result's, and the groups the
     absorbing stage and the receivers use are the same points."""
@@ -672,6 +672,23 @@ def test_fixed_ground_on_the_chain_dofs_equals_the_full_result_there(stack):
     top_c = top_c[np.abs(chain.coords[top_c, 2]) < 1e-9]
     assert np.array_equal(chain.coords[top_c], full.coords[top])
     assert np.array_equal(chain.select_dofs(np.arange(5)).coords, chain.coords[:5])
+    # the fix_ground rule's way: read the layers' shapes on the rows fixing_dofs names
+    paths = [tmp_path / f"layer{k}.h5" for k in range(len(layers))]
+    for ms, path in zip(layers, paths):
+        ms.save(path)
+    skeletons = [modal.ModalSet.load(path, modes=False) for path in paths]
+    assert all(sk.n_modes == 0 and sk.ndof == ms.ndof for sk, ms in zip(skeletons, layers))
+    rows = ground.fixing_dofs(skeletons, size_y_m=PLAN[1], constraint_spacing_m=0.8)
+    assert sum(r.size for r in rows) < 0.8 * full.ndof
+    read = [modal.ModalSet.load(path, dofs=r) for path, r in zip(paths, rows)]
+    assert np.array_equal(read[0].shapes, layers[0].shapes[rows[0]])
+    part = ground.fixed_ground(read, dofs="chain", **kw)
+    assert part.ndof == chain.ndof and np.array_equal(part.coords, chain.coords)
+    assert part.attrs["health"]["constraint_rank"] == chain.attrs["health"]["constraint_rank"]
+    assert np.abs(part.freq_hz - chain.freq_hz).max() < 1e-9 * chain.freq_hz.max()
+    X = np.random.default_rng(2).standard_normal((chain.ndof, 3))
+    proj = lambda ms: ms.shapes @ (ms.left.T @ X)  # noqa: E731
+    assert np.linalg.norm(proj(part) - proj(chain)) < 1e-8 * np.linalg.norm(proj(chain))
     with pytest.raises(ValueError, match="dofs must be 'all' or 'chain'; got 'surface'"):
         ground.fixed_ground(layers, dofs="surface", **kw)
     with pytest.raises(ValueError, match=r"DOF index must be sorted, unique and in \[0, "):
