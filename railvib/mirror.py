@@ -74,13 +74,16 @@ def dof_mirror(coords: np.ndarray, component: np.ndarray, axis: int, plane_m: fl
     return perm, np.where(comp == axis, -1.0, 1.0)
 
 
-def mode_parity(shapes: np.ndarray, perm: np.ndarray, sign: np.ndarray) -> tuple[np.ndarray, float]:
+def mode_parity(shapes: np.ndarray, perm: np.ndarray, sign: np.ndarray, chunk: int = 1024
+                ) -> tuple[np.ndarray, float]:
     """Parity (+1 even, -1 odd) of each column of ``shapes`` under the mirror.
 
     Parameters
     ----------
     shapes : ndarray (ndof, n), real or complex
     perm, sign : from :func:`dof_mirror`
+    chunk : int
+        Columns handled at a time (bounds the temporary memory).
 
     Returns
     -------
@@ -89,13 +92,17 @@ def mode_parity(shapes: np.ndarray, perm: np.ndarray, sign: np.ndarray) -> tuple
         ``max_j ||P phi_j - parity_j phi_j|| / ||phi_j||``: round-off for a symmetric
         model whose modes were computed per mirror class.
     """
-    if shapes.shape[1] == 0:
-        return np.zeros(0, dtype=np.int8), 0.0
-    mirrored = sign[:, None] * shapes[perm]
-    proj = np.einsum("ij,ij->j", np.conj(shapes), mirrored).real
-    parity = np.where(proj >= 0.0, 1, -1).astype(np.int8)
-    norm = np.maximum(np.linalg.norm(shapes, axis=0), np.finfo(float).tiny)
-    residual = float((np.linalg.norm(mirrored - parity * shapes, axis=0) / norm).max())
+    n = shapes.shape[1]
+    parity = np.zeros(n, dtype=np.int8)
+    residual = 0.0
+    for lo in range(0, n, chunk):          # columns in chunks: a thesis layer's shapes are GBs
+        block = shapes[:, lo:lo + chunk]
+        mirrored = sign[:, None] * block[perm]
+        proj = np.einsum("ij,ij->j", np.conj(block), mirrored).real
+        par = np.where(proj >= 0.0, 1, -1).astype(np.int8)
+        norm = np.maximum(np.linalg.norm(block, axis=0), np.finfo(float).tiny)
+        residual = max(residual, float((np.linalg.norm(mirrored - par * block, axis=0) / norm).max()))
+        parity[lo:lo + chunk] = par
     return parity, residual
 
 

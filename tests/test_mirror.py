@@ -80,6 +80,8 @@ def test_mode_parity_of_even_odd_and_mixed_fields():
     odd = v - sign * v[perm]
     par, res = mirror.mode_parity(np.column_stack([even, odd]), perm, sign)
     assert par.tolist() == [1, -1] and res < 1e-15
+    par1, res1 = mirror.mode_parity(np.column_stack([even, odd, odd]), perm, sign, chunk=2)
+    assert par1.tolist() == [1, -1, -1] and res1 < 1e-15
     _, res_mixed = mirror.mode_parity(np.column_stack([even + 0.1 * odd]), perm, sign)
     assert res_mixed > 0.05
 
