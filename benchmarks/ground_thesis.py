@@ -84,11 +84,16 @@ def main() -> None:
     ap.add_argument("--from", dest="first", choices=STAGES, default=STAGES[0], help="first stage to run")
     ap.add_argument("--until", choices=STAGES, default=STAGES[-1], help="last stage to run")
     ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--rerun-triggers", default=None,
+                    help="passed to Snakemake, e.g. 'mtime': keep stage files made before a library change "
+                         "that does not affect them (the code hashes would rerun them)")
     args = ap.parse_args()
     for stage in STAGES[STAGES.index(args.first):STAGES.index(args.until) + 1]:
         targets = _targets(RULES[stage])
         cores = min(args.cores, STAGE_CORES.get(stage, args.cores))
         cmd = ["snakemake", f"-c{cores}", *targets, "--configfile", "config/thesis.yaml"]
+        if args.rerun_triggers:
+            cmd += ["--rerun-triggers", args.rerun_triggers]
         print(f"== {stage}: {' '.join(cmd)}", flush=True)
         code, wall, peak = _run_sampled(cmd)
         append_record(dict(benchmark="ground_thesis", stage=stage, rule=RULES[stage], targets=targets,
