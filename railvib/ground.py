@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from railvib import mirror
-from railvib.lattice import LATTICE_TIE_TOL_M, lattice_distances, thin_points  # noqa: F401 (re-exported)
+from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
 from railvib.modalset import ModalSet
 
 

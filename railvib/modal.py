@@ -311,6 +311,8 @@ def _band_slice_modes(n: int, r: int) -> int:
     """
     k = BAND_SLICE_MODES_MIN * n * r / BAND_SLICE_SMALL_NR
     return int(min(max(k, BAND_SLICE_MODES_MIN), BAND_SLICE_MODES))
+
+
 #: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
 #: ARPACK: the block method (4x cheaper per vector here) failed to converge the
 #: first 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows:
@@ -589,7 +591,7 @@ def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, hea
 
 #: Health figures that add up over independent symmetry classes (the rest: the maximum
 #: over the classes for numbers, per class only for anything else).
-_CLASS_SUM_KEYS = ("modes_in", "n_constraints", "constraint_rank", "left_constraint_rank", "modes_kept",
+_CLASS_SUM_KEYS = ("modes_in", "constraint_rank", "left_constraint_rank", "modes_kept",
                    "n_rigid", "n_complex_dropped", "n_complex_realified", "band_solver_slices",
                    "band_solver_overlap_checked", "band_solver_overlap_mismatch", "band_solver_seconds",
                    "entries_passed_through", "state_size", "n_real_eigenvalues", "n_jordan",
