@@ -126,11 +126,10 @@ class ModalSet:
         """A new ModalSet on the DOFs ``index`` only (sorted, unique ints; groups keep
         their members among them, renumbered)."""
         index = dof_subset(index, self.ndof)
+        fields = dict(coords=self.coords, component=self.component, mass_kg=self.mass_kg, groups=self.groups)
         return self.replace(shapes=self.shapes[index],
                             left_shapes=None if self.left_shapes is None else self.left_shapes[index],
-                            coords=self.coords[index], component=self.component[index],
-                            mass_kg=None if self.mass_kg is None else self.mass_kg[index],
-                            groups=subset_groups(self.groups, index, self.ndof))
+                            **subset_dof_fields(fields, index, self.ndof))
 
     def below(self, f_max_hz: float) -> "ModalSet":
         """The modes with ``freq_hz <= f_max_hz``."""
@@ -183,20 +182,12 @@ class ModalSet:
             h5io.require(h5, ("freq_hz", "shapes", "coords", "component"))
             common = read_common(h5)
             ndof = h5["shapes"].shape[0]
-            rows = None
             if not modes:
-                freq, shapes, left = np.zeros(0), np.zeros((ndof, 0)), None
-            else:
-                rows = None if dofs is None else dof_subset(dofs, ndof)
-                freq = h5["freq_hz"][...]
-                shapes = read_rows(h5["shapes"], rows)
-                left = read_rows(h5["left_shapes"], rows) if "left_shapes" in h5 else None
-            if not modes or dofs is None:
-                return cls(freq_hz=freq, shapes=shapes, left_shapes=left, **common)
-            return cls(freq_hz=freq, shapes=shapes, left_shapes=left, coords=common["coords"][rows],
-                       component=common["component"][rows],
-                       mass_kg=None if common["mass_kg"] is None else common["mass_kg"][rows],
-                       groups=subset_groups(common["groups"], rows, ndof), attrs=common["attrs"])
+                return cls(freq_hz=np.zeros(0), shapes=np.zeros((ndof, 0)), **common)
+            rows = None if dofs is None else dof_subset(dofs, ndof)
+            return cls(freq_hz=h5["freq_hz"][...], shapes=read_rows(h5["shapes"], rows),
+                       left_shapes=read_rows(h5["left_shapes"], rows) if "left_shapes" in h5 else None,
+                       **(common if rows is None else subset_dof_fields(common, rows, ndof)))
 
 
 def read_rows(ds, rows: np.ndarray | None) -> np.ndarray:
@@ -224,6 +215,15 @@ def dof_subset(index, ndof: int) -> np.ndarray:
         raise ValueError(f"DOF index must be sorted, unique and in [0, {ndof}); got {index.size} entries "
                          f"from {index.min()} to {index.max()}")
     return index
+
+
+def subset_dof_fields(fields: dict, index: np.ndarray, ndof: int) -> dict:
+    """The per-DOF fields (coords, component, mass_kg, groups) of ``fields`` on the DOFs
+    ``index``; other entries (attrs) unchanged."""
+    out = dict(fields, coords=fields["coords"][index], component=fields["component"][index],
+               groups=subset_groups(fields["groups"], index, ndof))
+    out["mass_kg"] = None if fields["mass_kg"] is None else fields["mass_kg"][index]
+    return out
 
 
 def subset_groups(groups: dict, index: np.ndarray, ndof: int) -> dict:
