@@ -24,7 +24,7 @@ asks for the one reduction of the whole problem, for comparison.
 Run by hand (not part of the tests)::
 
     python benchmarks/fix_band_thesis.py [--modes 30000] [--rows 4000] [--classes 2 [--no-split]]
-                                         [--f-band 89] [--slice-modes K]
+                                         [--f-band 89] [--slice-modes K] [--concurrent P]
 
 Prints wall time, peak resident memory, modes found and the health figures, and
 appends a JSON line to benchmarks/results.jsonl.
@@ -75,6 +75,8 @@ def main() -> None:
     ap.add_argument("--no-split", action="store_true", help="with --classes: one reduction of the whole problem")
     ap.add_argument("--slice-modes", type=int, default=None,
                     help="eigenvalues per slice (default: the rule of modal._band_slice_modes)")
+    ap.add_argument("--concurrent", type=int, default=None,
+                    help="slices solved at once, solves batched (default: modal.BAND_CONCURRENT)")
     args = ap.parse_args()
     if args.classes < 1:
         ap.error(f"--classes must be >= 1; got {args.classes}")
@@ -82,6 +84,10 @@ def main() -> None:
         if args.slice_modes < 2:
             ap.error(f"--slice-modes must be >= 2; got {args.slice_modes}")
         modal.BAND_SLICE_MODES_MIN = modal.BAND_SLICE_MODES = args.slice_modes
+    if args.concurrent is not None:
+        if args.concurrent < 1:
+            ap.error(f"--concurrent must be >= 1; got {args.concurrent}")
+        modal.BAND_CONCURRENT = args.concurrent
     omega2, S_r, S_l, classes = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed,
                                                   args.classes)
     w2_max = (2 * np.pi * args.f_band) ** 2
@@ -99,11 +105,11 @@ def main() -> None:
     wall = time.perf_counter() - t0
     peak_gb = self_peak_rss_gb()
     keys = ("modes_kept", "constraint_rank", "band_solver_slices", "band_solver_overlap_checked",
-            "band_solver_overlap_mismatch", "orthogonality_error", "stiffness_error_rel",
+            "band_solver_overlap_mismatch", "band_solver_rounds", "orthogonality_error", "stiffness_error_rel",
             "constraint_residual_rel", "n_complex_realified", "band_solver_seconds")
     record = dict(benchmark="fix_band_thesis", modes_in=args.modes, rows=args.rows, f_band_hz=args.f_band,
                   skew=args.skew, seed=args.seed, classes=args.classes, split=split,
-                  slice_modes=args.slice_modes or "rule", wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
+                  slice_modes=args.slice_modes or "rule", concurrent=modal.BAND_CONCURRENT, wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
                   health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
     append_record(record)

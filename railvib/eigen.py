@@ -21,7 +21,10 @@ Two methods, chosen by problem size:
     a smaller slice; eigenvalues are accepted only from the part of a slice that
     extends the certified range, so none is counted twice and no gap is left
     (:func:`sliced_spectrum`, which also serves the bordered constrained problems
-    of :mod:`railvib.modal` through a factorisation callback).
+    of :mod:`railvib.modal` through a factorisation callback). Where one solve is a
+    pass over dense rows (the bordered problems), several slices are solved at once
+    in rounds, one thread per slice and side, their solves gathered into one batched
+    pass (:class:`_Batcher`, :func:`_sliced_rounds`).
 
 Both return eigenvalues sorted ascending and report numerical health figures:
 the largest imaginary part met (relative), and the bi-orthogonality error.
@@ -30,6 +33,7 @@ the largest imaginary part met (relative), and the bi-orthogonality error.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -267,6 +271,285 @@ def _solve_slice(factor, n: int, sigma: float, k: int, *, symmetric: bool, krylo
     return _Slice(sigma, radius, lr, xr, ll, yl, time.perf_counter() - ts)
 
 
+class _Batcher:
+    """Gathers the shift-invert solves of concurrent Krylov runs into batched solves.
+
+    Each Krylov run (one slice and one side, in its own thread) calls :meth:`solve`
+    with its slot, vector (or block) and ``trans``, and waits. When every run still
+    active has a solve waiting, the last to arrive applies ``solve_many`` to all of
+    them at once and wakes the others. A bordered solve is a pass over the dense
+    constraint rows (:func:`railvib.modal._bordered_factor`): p vectors in one pass
+    cost little more than one, so p slices in lockstep share it. Each run receives
+    exactly the vectors a run of its own would: the result does not depend on the
+    batching (test: ``test_concurrent_slices_equal_sequential``).
+    """
+
+    def __init__(self, solve_many, n_active: int):
+        self._solve_many = solve_many
+        self._cv = threading.Condition()
+        self._waiting: list = []
+        self._results: dict = {}
+        self._active = n_active
+        self.batches = 0
+        self.columns = 0
+
+    def _run(self) -> None:       # with the lock held
+        items, self._waiting = self._waiting, []
+        try:
+            out = self._solve_many([it[1] for it in items])
+        except BaseException as err:   # every waiting run re-raises it
+            out = [err] * len(items)
+        self.batches += 1
+        self.columns += sum(1 if it[1][1].ndim == 1 else it[1][1].shape[1] for it in items)
+        for it, o in zip(items, out):
+            self._results[it[0]] = o
+        self._cv.notify_all()
+
+    def solve(self, slot: int, b: np.ndarray, trans: str) -> np.ndarray:
+        with self._cv:
+            ticket = object()
+            self._waiting.append((ticket, (slot, b, trans)))
+            if len(self._waiting) >= self._active:
+                self._run()
+            while ticket not in self._results:
+                self._cv.wait()
+            out = self._results.pop(ticket)
+        if isinstance(out, BaseException):
+            raise out
+        return out
+
+    def done(self) -> None:
+        """A run has finished: the remaining ones no longer wait for it."""
+        with self._cv:
+            self._active -= 1
+            if self._waiting and len(self._waiting) >= self._active:
+                self._run()
+
+
+def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: bool, krylov: str, tol: float,
+                 margin: float = 0.98) -> tuple[list[_Slice], dict]:
+    """Solve the slices ``plans`` (shift, eigenvalue count) at once, their solves batched.
+
+    One thread per slice and side runs the Krylov method; their shift-invert solves go
+    through a :class:`_Batcher` on ``factor.many(shifts)``. Returns the slices (in the
+    order of ``plans``) and the batching figures.
+    """
+    ts = time.perf_counter()
+    solve_many = factor.many([sigma for sigma, _ in plans])
+    sides = ("N",) if symmetric else ("N", "T")
+    runs = [(i, trans) for i in range(len(plans)) for trans in sides]
+    batcher = _Batcher(solve_many, len(runs))
+    found: dict = {}
+
+    def run(i: int, trans: str) -> None:
+        sigma, k = plans[i]
+        try:
+            found[i, trans] = KRYLOV[krylov](lambda b, tr: batcher.solve(i, b, tr), n, sigma, k, trans, tol)
+        except BaseException as err:   # re-raised in the calling thread below
+            found[i, trans] = err
+        finally:
+            batcher.done()
+
+    threads = [threading.Thread(target=run, args=r, name=f"slice-{r[0]}-{r[1]}", daemon=True) for r in runs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for key in runs:
+        if isinstance(found[key], BaseException):
+            raise found[key]
+    seconds = time.perf_counter() - ts
+    slices = []
+    for i, (sigma, _) in enumerate(plans):
+        lr, xr = found[i, "N"]
+        ll, yl = (lr, xr) if symmetric else found[i, "T"]
+        radius = margin * float(np.abs(lr - sigma).max())
+        slices.append(_Slice(sigma, radius, lr, xr, ll, yl, seconds))
+    return slices, {"batches": batcher.batches, "columns": batcher.columns, "seconds": seconds}
+
+
+def _count_inverse(counting, target: float, lo: float, hi: float) -> float:
+    """Smallest lam in [lo, hi] with ``counting(lam) >= target`` (bisection; hi if none)."""
+    if counting(hi) < target:
+        return hi
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if counting(mid) >= target:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-12 * max(abs(hi), 1.0):
+            break
+    return hi
+
+
+def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float]], counting, k_max: int,
+                n_slices: int, lam_hi: float, overlap: float = 0.15, fill: float = 0.9) -> list[tuple[float, int]]:
+    """Shifts and eigenvalue counts of up to ``n_slices`` slices solved together.
+
+    ``counting(lam)`` estimates the number of eigenvalues below lam (an upper bound of
+    the increments is safe: a slice then reaches further than planned and overlaps
+    more). The uncovered parts of ``(covered, lam_max]`` (less the ``windows`` of
+    slices already solved) are filled from below: each slice starts ``overlap / 2`` of
+    its eigenvalues below the previous one's predicted end and is planned to hold
+    ``fill`` of its ``k_max`` eigenvalues, its shift at the midpoint of its interval
+    (the k eigenvalues nearest a real shift fill a symmetric interval). A part that
+    needs fewer than ``k_max`` gets one slice sized for it, with 30 % and 5 % of
+    ``k_max`` to spare, as in :func:`_plan`.
+    """
+    gaps, x = [], covered
+    for lo, hi in sorted(windows):
+        if lo > x:
+            gaps.append((x, min(lo, lam_max)))
+        x = max(x, hi)
+        if x >= lam_max:
+            break
+    if x < lam_max:
+        gaps.append((x, lam_max))
+    plans: list[tuple[float, int]] = []
+    for a, b in gaps:
+        x = a
+        while x < b and len(plans) < n_slices:
+            lo_count = counting(x) - 0.5 * overlap * k_max
+            lo = _count_inverse(counting, lo_count, x - (b - a) - abs(x), x) if lo_count > counting(-np.inf) else x
+            need = counting(b) - lo_count
+            # every shift lies above x, so that each slice extends what is covered (an
+            # estimate with a step at b would otherwise centre a slice below x)
+            if 1.3 * need + 0.05 * k_max + 5 <= k_max:
+                plans.append((0.5 * (max(lo, 2 * x - b) + b), int(np.ceil(1.3 * need + 0.05 * k_max + 5))))
+                x = b
+            else:
+                hi = min(_count_inverse(counting, lo_count + fill * k_max, x, lam_hi), b)
+                plans.append((0.5 * (max(lo, 2 * x - hi) + hi), k_max))
+                x = hi
+        if len(plans) >= n_slices:
+            break
+    return plans
+
+
+def _density_counting(s: _Slice, covered: float):
+    """A counting function for :func:`_plan_round` from the density measured on slice
+    ``s``, growing as sqrt(lam) as in :func:`_plan` (its value at ``covered`` is 0,
+    negative below)."""
+    density, lam0 = _density(s)
+
+    def counting(lam):
+        lam = float(lam)
+        # integral of d0 sqrt(max(l, lam0) / lam0) from covered to lam
+        def prim(x):
+            return density * x if x <= lam0 else density * (lam0 + (2.0 / 3.0) * (x ** 1.5 - lam0 ** 1.5)
+                                                            / np.sqrt(lam0))
+        return prim(lam) - prim(covered)
+    return counting
+
+
+def _scaled_counting(counting, s: _Slice, margin: float = 1.1):
+    """``counting`` scaled by ``margin sqrt(rho)`` (at most 1), where ``rho`` is the
+    ratio of eigenvalues found to those it predicts in the upper half of slice ``s``.
+
+    For a constrained problem ``counting`` (the unconstrained eigenvalues) bounds the
+    increments from above, but at low frequency it may predict twice as many as
+    there are (measured on the synthetic problem of benchmarks/fix_band_thesis.py at
+    23,500 modes and 1,570 rows: 866 constrained below 37 Hz against 1,700 free), and
+    slices planned with it would overlap by half. The ratio grows towards 1 with
+    frequency, as the constraints' deficit saturates (at most the number of rows):
+    scaled by ``1.3 rho`` measured on the first slice, the slices planned on that
+    problem each left a gap of about half their width (filled in two more rounds,
+    448.7 s in all), hence the square root.
+    """
+    mid = 0.5 * (max(s.sigma, s.lo) + s.hi)
+    found = np.count_nonzero((s.lam_r.real > mid) & (s.lam_r.real <= s.hi))
+    predicted = counting(s.hi) - counting(mid)
+    ratio = min(1.0, margin * np.sqrt(found / predicted)) if predicted > 0 and found > 0 else 1.0
+    return lambda lam: ratio * counting(lam)
+
+
+def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
+                   krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress):
+    """:func:`sliced_spectrum` with ``concurrent`` slices solved at once (batched solves)."""
+    t0 = time.perf_counter()
+    k_max = min(slice_modes, n - 2)
+    covered = -np.inf
+    lams, rights, lefts, imags = [], [], [], []
+    pending: list[tuple[int, _Slice]] = []     # (number, slice): solved, not yet accepted
+    max_imag, n_slices, overlap_checked, overlap_mismatch, n_rounds = 0.0, 0, 0, 0, 0
+    batches = columns = stalled = 0
+    last = None
+    say = progress or (lambda line: None)
+
+    def take(s: _Slice) -> int:
+        nonlocal covered, overlap_checked, overlap_mismatch
+        if np.isfinite(covered) and lams:
+            done = np.concatenate(lams)
+            found = int(np.count_nonzero((s.lam_r.real > s.lo) & (s.lam_r.real <= covered)))
+            known = int(np.count_nonzero((done > s.lo) & (done <= covered)))
+            overlap_checked += known
+            overlap_mismatch += abs(found - known)
+        lam_s, x, y, im = _accept(s, covered, s.hi, scale)
+        lams.append(lam_s)
+        rights.append(x)
+        lefts.append(y)
+        imags.append(im)
+        covered = s.hi
+        return lam_s.size
+
+    while covered < lam_max:
+        if not np.isfinite(covered):       # the first slice alone: the k lowest eigenvalues
+            plans = [(lam_start, k_max)]
+        else:
+            count = _scaled_counting(counting, last) if counting is not None else _density_counting(last, covered)
+            plans = _plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max, concurrent,
+                                scale)
+        n_rounds += 1
+        solved, figures = _solve_round(factor, n, plans, symmetric=symmetric, krylov=krylov, tol=tol)
+        batches += figures["batches"]
+        columns += figures["columns"]
+        say(f"round {n_rounds}: {len(plans)} slices at once, {figures['batches']} batched solves of "
+            f"{figures['columns'] / max(figures['batches'], 1):.1f} vectors, {figures['seconds']:.1f} s")
+        for s in solved:
+            n_slices += 1
+            max_imag = max(max_imag, float(np.abs(s.lam_r.imag).max() / scale))
+            pending.append((n_slices, s))
+        pending.sort(key=lambda item: item[1].lo)
+        before = covered
+        while pending and (not np.isfinite(covered) or pending[0][1].lo <= covered):
+            num, s = pending.pop(0)
+            if s.hi <= covered:
+                say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2, {s.lam_r.size} eigenvalues: inside the "
+                    "covered range, not needed")
+                continue
+            got = take(s)
+            last = s
+            say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2 ({krylov}), {s.lam_r.size} eigenvalues, "
+                f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz")
+        stalled = stalled + 1 if covered == before else 0
+        if stalled >= 5:
+            raise RuntimeError(f"band solver: 5 rounds without extending the certified range beyond "
+                               f"{covered:.6g} (band end {lam_max:.6g}); the eigenvalue estimate misleads the "
+                               "planner")
+        if pending and covered < lam_max:
+            say(f"gap above f = {np.sqrt(max(covered, 0)) / (2 * np.pi):.2f} Hz: {len(pending)} slices wait "
+                "for the next round")
+    for num, s in pending:     # beyond the band: counted for the record only
+        say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2: beyond the band, not needed")
+    lam = np.concatenate(lams)
+    x = np.hstack(rights)
+    y = np.hstack(lefts)
+    im = np.concatenate(imags)
+    keep = lam <= lam_max
+    lam, x, y, im = lam[keep], x[:, keep], y[:, keep], im[keep]
+    order = np.argsort(lam, kind="stable")
+    lam, x, y, im = lam[order], x[:, order], y[:, order], im[order]
+    y, err = _biorthonormalise(x, y)
+    if overlap_mismatch:
+        say(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
+    return BandModes(lam, x, y, dict(method="slices", krylov=krylov, max_rel_imag=max_imag, biorth_error=err,
+                                     slices=n_slices, rounds=n_rounds, concurrent=concurrent,
+                                     batched_solves=batches, batched_columns=columns,
+                                     overlap_checked=overlap_checked, overlap_mismatch=overlap_mismatch,
+                                     seconds=time.perf_counter() - t0, n=n), imag=im)
+
+
 def _accept(s: _Slice, lo: float, hi: float, scale: float):
     """Real eigenpairs of slice ``s`` with ``lo < Re lam <= hi`` (right and left matched)."""
     take_r = np.flatnonzero((s.lam_r.real > lo) & (s.lam_r.real <= hi))
@@ -319,7 +602,8 @@ def _plan(covered: float, target: float, density: float, lam0: float, k_max: int
 
 def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes: int = 400,
                     symmetric: bool = False, krylov: str = "arpack", tol: float = 1e-10,
-                    lam_start: float | None = None, progress=None) -> BandModes:
+                    lam_start: float | None = None, concurrent: int = 1, counting=None,
+                    progress=None) -> BandModes:
     """All eigenpairs with ``Re lam <= lam_max`` of an operator with a real band spectrum.
 
     Parameters
@@ -345,6 +629,20 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
     lam_start : float, optional
         Shift of the first slice (default ``-1e-6 lam_max``: just below the rigid
         modes at 0).
+    concurrent : int
+        Slices solved at once, their solves batched (:func:`_solve_round`); needs a
+        ``factor`` with a ``many(shifts) -> solve_many(items)`` method (``items``: a
+        list of ``(slot, b, trans)``, the result a list of solutions). 1: one slice
+        after another, each planned from the density measured on the one before.
+    counting : callable(lam) -> float, optional
+        With ``concurrent > 1``: an estimate of the number of eigenvalues below lam
+        (e.g. the unconstrained eigenvalues of a constrained problem, whose
+        eigenvalues interlace above them), used to plan each round of slices, scaled
+        to the count found in the upper half of the last accepted slice
+        (:func:`_scaled_counting`). Without it the density measured on that slice is
+        extrapolated (:func:`_density_counting`). The first slice is always solved
+        alone. A wrong estimate costs time, never eigenvalues: a gap left between
+        planned slices is filled by the next round.
     progress : callable(str), optional
         Receives one line per slice (shift, eigenvalues accepted, seconds).
 
@@ -364,6 +662,15 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         raise ValueError(f"slice_modes (eigenvalues per slice) must be a positive integer; got {slice_modes!r}")
     if not np.isfinite(lam_max):
         raise ValueError(f"lam_max (band end, rad^2/s^2) must be finite; got {lam_max!r}")
+    if isinstance(concurrent, bool) or not isinstance(concurrent, (int, np.integer)) or concurrent < 1:
+        raise ValueError(f"concurrent (slices solved at once) must be a positive integer; got {concurrent!r}")
+    if concurrent > 1 and not callable(getattr(factor, "many", None)):
+        raise ValueError("concurrent > 1 needs a factor with a many(shifts) method for batched solves")
+    if concurrent > 1:
+        return _sliced_rounds(factor, n, lam_max, scale, slice_modes=slice_modes, symmetric=symmetric,
+                              krylov=krylov, tol=tol,
+                              lam_start=-1e-6 * lam_max if lam_start is None else float(lam_start),
+                              concurrent=int(concurrent), counting=counting, progress=progress)
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
     sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max

@@ -255,7 +255,7 @@ def _pencil_pairs(Kr: np.ndarray, Mr: np.ndarray):
     return lam_re, lam_im, Xr, Y, cond
 
 
-def _bordered_factor(omega2, R_r, R_l):
+class _bordered_factor:
     """Shift-inverse of the constrained problem in modal coordinates, for any shift.
 
     The constrained problem in modal coordinates ``q`` (``R_r q = 0``, residual
@@ -267,24 +267,52 @@ def _bordered_factor(omega2, R_r, R_l):
     with the r x n constraint rows and one solve with the r x r Schur complement
     ``R_r D^-1 R_l^T``: nothing of size n x n is formed. The transposed solve (for
     the left vectors) swaps ``R_r`` and ``R_l`` and uses the transposed Schur
-    factors. Returns ``factor(sigma) -> solve(b, trans)`` for
-    :func:`railvib.eigen.sliced_spectrum`; ``b`` may be a vector or a block.
+    factors.
+
+    ``factor(sigma) -> solve(b, trans)`` for :func:`railvib.eigen.sliced_spectrum`
+    (``b`` a vector or a block); ``factor.many(shifts) -> solve_many(items)`` solves
+    ``items = [(slot, b, trans), ...]`` for the shifts ``shifts[slot]`` with one pass
+    over the constraint rows per ``trans``, the batched solves of concurrent slices.
     """
-    def factor(sigma):
-        d = omega2 - sigma
+
+    def __init__(self, omega2, R_r, R_l):
+        self.omega2, self.R_r, self.R_l = omega2, R_r, R_l
+
+    def _prepare(self, sigma):
+        d = self.omega2 - sigma
         d = np.where(d == 0.0, 1e-12 * max(abs(sigma), 1.0), d)
         dinv = 1.0 / d
-        sch = sla.lu_factor((R_r * dinv) @ R_l.T, check_finite=False)
+        return dinv, sla.lu_factor((self.R_r * dinv) @ self.R_l.T, check_finite=False)
 
-        def solve(b, trans="N"):
-            Ra, Rb, tr = (R_r, R_l, 0) if trans == "N" else (R_l, R_r, 1)
-            blk = b if b.ndim == 2 else b[:, None]
-            y = dinv[:, None] * blk
-            mu = -sla.lu_solve(sch, Ra @ y, trans=tr, check_finite=False)
-            out = y + dinv[:, None] * (Rb.T @ mu)
-            return out if b.ndim == 2 else out[:, 0]
-        return solve
-    return factor
+    def _apply(self, preps, items):
+        """Solutions for ``items = [(slot, b, trans)]`` with the factors ``preps[slot]``."""
+        out = [None] * len(items)
+        for trans in ("N", "T"):
+            sel = [j for j, (_, _, tr) in enumerate(items) if tr == trans]
+            if not sel:
+                continue
+            Ra, Rb, tr = (self.R_r, self.R_l, 0) if trans == "N" else (self.R_l, self.R_r, 1)
+            blocks = [items[j][1] if items[j][1].ndim == 2 else items[j][1][:, None] for j in sel]
+            widths = [b.shape[1] for b in blocks]
+            dinv = np.hstack([np.repeat(preps[items[j][0]][0][:, None], w, axis=1) for j, w in zip(sel, widths)])
+            Y = dinv * np.hstack(blocks)
+            T = Ra @ Y
+            cols = np.cumsum([0] + widths)
+            MU = np.empty_like(T)
+            for j, c0, c1 in zip(sel, cols[:-1], cols[1:]):
+                MU[:, c0:c1] = -sla.lu_solve(preps[items[j][0]][1], T[:, c0:c1], trans=tr, check_finite=False)
+            X = Y + dinv * (Rb.T @ MU)
+            for j, c0, c1 in zip(sel, cols[:-1], cols[1:]):
+                out[j] = X[:, c0:c1] if items[j][1].ndim == 2 else X[:, c0]
+        return out
+
+    def __call__(self, sigma):
+        preps = [self._prepare(sigma)]
+        return lambda b, trans="N": self._apply(preps, [(0, b, trans)])[0]
+
+    def many(self, shifts):
+        preps = [self._prepare(sigma) for sigma in shifts]
+        return lambda items: self._apply(preps, items)
 
 
 #: Most constrained eigenvalues sought per slice of the band solver.
@@ -318,6 +346,19 @@ def _band_slice_modes(n: int, r: int) -> int:
 #: first 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows:
 #: 334 of 400 in 2,112 vectors), where ARPACK's restarts took 97 s per side.
 BAND_KRYLOV = "arpack"
+#: Slices of the band solver solved at once, their bordered solves batched (one pass
+#: over the constraint rows for all of them, :class:`_bordered_factor`), and the most
+#: eigenvalues per slice then. Each slice holds its Krylov bases (2 x n x (1.5 k + 20))
+#: and Ritz vectors while its round runs: about 0.3 GB at n = 23,500 and k = 200.
+#: A batch of p vectors costs much less than p single solves only for p >~ 10
+#: (OpenBLAS on this machine, r = 1,570 rows by n = 23,500: 8.7 ms for the product
+#: with one vector, 22.7 ms with 8, 28.8 ms with 16, 40.2 ms with 32), while ARPACK's
+#: own orthogonalisation (not batched) grows with k: hence many smaller slices.
+#: Measured on the synthetic problem (23,500 modes, 1,570 rows, band of 1,684
+#: constrained eigenvalues): 582.4 s one slice after another (k = 400), 419.5 s with
+#: up to 16 at once (k = 200); see benchmarks/README.md.
+BAND_CONCURRENT = 16
+BAND_SLICE_MODES_CONCURRENT = 200
 
 
 def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
@@ -325,9 +366,12 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
 
     Shift-invert Arnoldi (:func:`railvib.eigen.sliced_spectrum`, Krylov method
     :data:`BAND_KRYLOV`) on :func:`_bordered_factor`, in slices of
-    :func:`_band_slice_modes` eigenvalues. The first slice asks for ``k0`` (the free
-    modes in the band plus a margin: the constrained eigenvalues interlace above the
-    free ones), so a band that fits in one slice is found in one.
+    :func:`_band_slice_modes` eigenvalues (at most :data:`BAND_SLICE_MODES_CONCURRENT`
+    when :data:`BAND_CONCURRENT` slices are solved at once). The first slice asks for
+    ``k0`` (the free modes in the band plus a margin: the constrained eigenvalues
+    interlace above the free ones), so a band that fits in one slice is found in one.
+    The later rounds are planned from the free modes' counting function, scaled to
+    the constrained count measured on the last accepted slice.
 
     Returns :class:`railvib.eigen.BandModes` (eigenvalues ascending, right and left
     vectors in modal coordinates with ``left^T right = I``, ``imag``) and a health dict.
@@ -337,10 +381,18 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     n = omega2.size
     scale = max(float(np.abs(omega2).max()), 1.0)
     k_max = int(min(max(k0, 20), _band_slice_modes(n, R_r.shape[0]), BAND_SLICE_MODES, n - 2))
+    if BAND_CONCURRENT > 1:
+        k_max = min(k_max, BAND_SLICE_MODES_CONCURRENT)
     # first shift at -1 % of the band, not just below 0: the free rigid modes at 0 would
     # make the Schur complement ill-conditioned (constraint residual 1e-10 at -1e-6)
+    free = np.sort(omega2)
+
+    def counting(lam):   # the constrained eigenvalues interlace above the free ones
+        return float(np.searchsorted(free, lam, side="right"))
+
     band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
                                  symmetric=symmetric, krylov=BAND_KRYLOV, tol=1e-11, lam_start=-0.01 * w2_max,
+                                 concurrent=BAND_CONCURRENT, counting=counting,
                                  progress=(lambda line: say(f"  band solver: {line}")) if say else None)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
     # (R_r, R_l have orthonormal rows) and restore left^T right = I
@@ -354,6 +406,8 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     health = {"band_solver": f"bordered shift-invert Arnoldi ({BAND_KRYLOV}), sliced", "band_solver_k": k_max,
               "band_solver_slices": int(h["slices"]), "band_solver_overlap_checked": int(h["overlap_checked"]),
               "band_solver_overlap_mismatch": int(h["overlap_mismatch"]),
+              "band_solver_rounds": int(h.get("rounds", h["slices"])),
+              "band_solver_concurrent": int(h.get("concurrent", 1)),
               "band_solver_seconds": round(float(h["seconds"]), 3)}
     if h["overlap_mismatch"]:
         warnings.warn(f"band solver: {h['overlap_mismatch']} eigenvalues found by one overlapping slice and not "
@@ -594,6 +648,7 @@ def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, hea
 _CLASS_SUM_KEYS = ("modes_in", "constraint_rank", "left_constraint_rank", "modes_kept",
                    "n_rigid", "n_complex_dropped", "n_complex_realified", "band_solver_slices",
                    "band_solver_overlap_checked", "band_solver_overlap_mismatch", "band_solver_seconds",
+                   "band_solver_rounds",
                    "entries_passed_through", "state_size", "n_real_eigenvalues", "n_jordan",
                    "n_jordan_touched")
 

@@ -589,3 +589,107 @@ def test_band_slice_size_grows_with_the_problem_and_is_clipped():
     assert k[0] == modal.BAND_SLICE_MODES_MIN
     assert k == sorted(k) and k[1] > k[0]
     assert k[-1] == modal.BAND_SLICE_MODES
+
+
+def _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, concurrent):
+    monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
+    monkeypatch.setattr(modal, "BAND_CONCURRENT", concurrent)
+    lines = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        out = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
+                                       progress=lines.append)
+    return out, lines
+
+
+@pytest.mark.parametrize("skew", [0.0, 0.05])
+def test_concurrent_slices_equal_sequential(skew, monkeypatch):
+    """Slices solved four at a time, their bordered solves batched, give the band of
+    slices solved one after another (and of the dense solver): same eigenvalues, same
+    spectral projector, no overlap mismatch, in fewer rounds than slices."""
+    omega2, S_r, S_l = _random_modal_problem(skew=skew)
+    w2_max = (2 * np.pi * 25.0) ** 2
+    (w1, Q1, L1, h1), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 1)
+    (w4, Q4, L4, h4), lines = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
+    assert h4["band_solver_concurrent"] == 4 and h1["band_solver_concurrent"] == 1
+    assert h4["band_solver_rounds"] < h4["band_solver_slices"] and h4["band_solver_slices"] >= 4
+    assert h4["band_solver_overlap_mismatch"] == 0 and h4["band_solver_overlap_checked"] > 0
+    assert sum(re.search(r"band solver: slice \d+:", line) is not None for line in lines) == h4["band_solver_slices"]
+    assert any("slices at once" in line for line in lines)
+    assert w1.size == w4.size > 100
+    el = w1 > 0
+    assert np.max(np.abs(w4[el] - w1[el]) / w1[el]) < 1e-9
+    L1 = Q1 if L1 is None else L1
+    L4 = Q4 if L4 is None else L4
+    P1, P4 = Q1[:, el] @ L1[:, el].T, Q4[:, el] @ L4[:, el].T
+    assert np.abs(P4 - P1).max() / np.abs(P1).max() < 1e-8
+    assert h4["orthogonality_error"] < 1e-10
+
+
+def test_batched_bordered_solves_equal_single_solves():
+    """factor.many(shifts) solves a mixed batch (plain and transposed, vectors and a
+    block, two shifts) as the single solves do, to round-off."""
+    omega2, S_r, S_l = _random_modal_problem(n=600, n_c=80, skew=0.05)
+    R_r = np.linalg.qr(S_r.T)[0].T
+    R_l = np.linalg.qr(S_l.T)[0].T
+    factor = modal._bordered_factor(omega2, R_r, R_l)
+    rng = np.random.default_rng(0)
+    shifts = [1.0e3, 5.0e4]
+    items = [(0, rng.standard_normal(600), "N"), (1, rng.standard_normal(600), "T"),
+             (1, rng.standard_normal((600, 3)), "N"), (0, rng.standard_normal(600), "T")]
+    batched = factor.many(shifts)(items)
+    for (slot, b, trans), x in zip(items, batched):
+        single = factor(shifts[slot])(b, trans)
+        assert x.shape == b.shape
+        assert np.abs(x - single).max() <= 1e-12 * np.abs(single).max()
+
+
+def test_concurrent_slices_survive_a_wrong_density_estimate():
+    """A counting estimate that puts every eigenvalue at one point leaves gaps between
+    the planned slices; later rounds fill them and the band is still the dense one."""
+    from railvib import eigen
+
+    omega2, S_r, S_l = _random_modal_problem(skew=0.05)
+    w2_max = (2 * np.pi * 25.0) ** 2
+    R_r, _, _ = modal._row_basis(S_r, modal.RANK_RTOL)
+    R_l, _, _ = modal._row_basis(S_l, modal.RANK_RTOL, rank=R_r.shape[0])
+    scale = float(omega2.max())
+    lines = []
+    band = eigen.sliced_spectrum(modal._bordered_factor(omega2, R_r, R_l), omega2.size, w2_max, scale,
+                                 slice_modes=60, tol=1e-11, lam_start=-0.01 * w2_max, concurrent=4,
+                                 counting=lambda lam: 0.0 if lam < 0.8 * w2_max else float(omega2.size),
+                                 progress=lines.append)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        wd, _, _, _ = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+    assert band.health["overlap_mismatch"] == 0 and band.health["rounds"] >= 3
+    assert band.eigenvalues.size == wd.size
+    el = wd > 0
+    assert np.max(np.abs(band.eigenvalues[el] - wd[el]) / wd[el]) < 1e-9
+
+
+def test_concurrent_slices_need_a_batched_factor():
+    from railvib import eigen
+
+    with pytest.raises(ValueError, match="concurrent .slices solved at once. must be a positive integer; got 0"):
+        eigen.sliced_spectrum(lambda sigma: None, 100, 1.0, 1.0, concurrent=0)
+    with pytest.raises(ValueError, match="concurrent > 1 needs a factor with a many"):
+        eigen.sliced_spectrum(lambda sigma: None, 100, 1.0, 1.0, concurrent=2)
+
+
+def test_an_error_in_a_batched_solve_reaches_the_caller():
+    """An exception raised by the batched solve stops every slice of the round and is
+    raised by sliced_spectrum, instead of leaving threads waiting."""
+    from railvib import eigen
+
+    class Broken:
+        def __call__(self, sigma):
+            raise AssertionError("not used")
+
+        def many(self, shifts):
+            def solve_many(items):
+                raise FloatingPointError("singular Schur complement")
+            return solve_many
+
+    with pytest.raises(FloatingPointError, match="singular Schur complement"):
+        eigen.sliced_spectrum(Broken(), 200, 1.0, 1.0, slice_modes=10, concurrent=3)
