@@ -25,6 +25,11 @@ Run by hand (not part of the tests)::
 
     python benchmarks/fix_band_thesis.py [--modes 30000] [--rows 4000] [--classes 2 [--no-split]]
                                          [--f-band 89] [--slice-modes K] [--concurrent P]
+                                         [--stop-free N]
+
+``--stop-free N`` ends the band at the N-th free eigenvalue: the slices of a thesis-size
+problem, in minutes (e.g. ``--modes 23500 --rows 1570 --stop-free 2600``, one mirror
+class of the thesis fixing, 1,684 constrained eigenvalues to 44.8 Hz).
 
 Prints wall time, peak resident memory, modes found and the health figures, and
 appends a JSON line to benchmarks/results.jsonl.
@@ -75,6 +80,8 @@ def main() -> None:
     ap.add_argument("--no-split", action="store_true", help="with --classes: one reduction of the whole problem")
     ap.add_argument("--slice-modes", type=int, default=None,
                     help="eigenvalues per slice (default: the rule of modal._band_slice_modes)")
+    ap.add_argument("--stop-free", type=int, default=None,
+                    help="solve only up to the N-th free eigenvalue (a part of the band, for probes)")
     ap.add_argument("--concurrent", type=int, default=None,
                     help="slices solved at once, solves batched (default: modal.BAND_CONCURRENT)")
     args = ap.parse_args()
@@ -91,6 +98,10 @@ def main() -> None:
     omega2, S_r, S_l, classes = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed,
                                                   args.classes)
     w2_max = (2 * np.pi * args.f_band) ** 2
+    if args.stop_free is not None:
+        if not 0 < args.stop_free < args.modes:
+            ap.error(f"--stop-free must be between 1 and --modes - 1; got {args.stop_free}")
+        w2_max = float(np.sort(omega2)[args.stop_free])
     say = lambda line: print(line, flush=True)  # noqa: E731
     split = args.classes > 1 and not args.no_split
     t0 = time.perf_counter()
@@ -108,8 +119,10 @@ def main() -> None:
             "band_solver_overlap_mismatch", "band_solver_rounds", "orthogonality_error", "stiffness_error_rel",
             "constraint_residual_rel", "n_complex_realified", "band_solver_seconds")
     record = dict(benchmark="fix_band_thesis", modes_in=args.modes, rows=args.rows, f_band_hz=args.f_band,
+                  stop_free=args.stop_free, f_stop_hz=round(float(np.sqrt(w2_max) / (2 * np.pi)), 3),
                   skew=args.skew, seed=args.seed, classes=args.classes, split=split,
-                  slice_modes=args.slice_modes or "rule", concurrent=modal.BAND_CONCURRENT, wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
+                  slice_modes=args.slice_modes or "rule", concurrent=modal.BAND_CONCURRENT,
+                  wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
                   health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))
     append_record(record)

@@ -32,6 +32,7 @@ the largest imaginary part met (relative), and the bi-orthogonality error.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -464,6 +465,31 @@ def _scaled_counting(counting, s: _Slice, margin: float = 1.1):
     return lambda lam: ratio * counting(lam)
 
 
+def _assemble(lams: list, rights: list, lefts: list, imags: list, lam_max: float):
+    """The accepted slices' pairs with ``lam <= lam_max``, ascending, in one allocation
+    per array (each slice's part is freed once placed; at thesis size one basis is
+    about 1 GB, and the copies made by concatenating, filtering and reordering in turn
+    had doubled the peak)."""
+    lam = np.concatenate(lams)
+    im = np.concatenate(imags)
+    idx = np.flatnonzero(lam <= lam_max)
+    idx = idx[np.argsort(lam[idx], kind="stable")]
+    position = np.full(lam.size, -1, dtype=np.intp)
+    position[idx] = np.arange(idx.size)
+    n = rights[0].shape[0]
+    x = np.empty((n, idx.size))
+    y = np.empty((n, idx.size))
+    start = 0
+    for j in range(len(lams)):
+        pos = position[start:start + lams[j].size]
+        take = pos >= 0
+        x[:, pos[take]] = rights[j][:, take]
+        y[:, pos[take]] = lefts[j][:, take]
+        rights[j] = lefts[j] = None
+        start += lams[j].size
+    return lam[idx], x, y, im[idx]
+
+
 def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
                    krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress):
     """:func:`sliced_spectrum` with ``concurrent`` slices solved at once (batched solves)."""
@@ -510,6 +536,7 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
             n_slices += 1
             max_imag = max(max_imag, float(np.abs(s.lam_r.imag).max() / scale))
             pending.append((n_slices, s))
+        del solved     # the round's Krylov vectors live on in ``pending`` only until accepted
         pending.sort(key=lambda item: item[1].lo)
         before = covered
         while pending and (not np.isfinite(covered) or pending[0][1].lo <= covered):
@@ -519,9 +546,11 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
                     "covered range, not needed")
                 continue
             got = take(s)
-            last = s
+            empty = np.zeros((n, 0))
+            last = dataclasses.replace(s, right=empty, left=empty)   # planning needs its eigenvalues only
             say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2 ({krylov}), {s.lam_r.size} eigenvalues, "
                 f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz")
+        s = None
         stalled = stalled + 1 if covered == before else 0
         if stalled >= 5:
             raise RuntimeError(f"band solver: 5 rounds without extending the certified range beyond "
@@ -532,14 +561,8 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
                 "for the next round")
     for num, s in pending:     # beyond the band: counted for the record only
         say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2: beyond the band, not needed")
-    lam = np.concatenate(lams)
-    x = np.hstack(rights)
-    y = np.hstack(lefts)
-    im = np.concatenate(imags)
-    keep = lam <= lam_max
-    lam, x, y, im = lam[keep], x[:, keep], y[:, keep], im[keep]
-    order = np.argsort(lam, kind="stable")
-    lam, x, y, im = lam[order], x[:, order], y[:, order], im[order]
+    pending = last = None
+    lam, x, y, im = _assemble(lams, rights, lefts, imags, lam_max)
     y, err = _biorthonormalise(x, y)
     if overlap_mismatch:
         say(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
@@ -722,14 +745,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         density, lam0 = _density(s)
         target = stash.lo if stash is not None else lam_max
         sigma, k = _plan(covered, target, density, lam0, k_max)
-    lam = np.concatenate(lams)
-    x = np.hstack(rights)
-    y = np.hstack(lefts)
-    im = np.concatenate(imags)
-    keep = lam <= lam_max
-    lam, x, y, im = lam[keep], x[:, keep], y[:, keep], im[keep]
-    order = np.argsort(lam, kind="stable")
-    lam, x, y, im = lam[order], x[:, order], y[:, order], im[order]
+    s = stash = None
+    lam, x, y, im = _assemble(lams, rights, lefts, imags, lam_max)
     y, err = _biorthonormalise(x, y)
     if overlap_mismatch and progress:
         progress(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")

@@ -356,9 +356,28 @@ BAND_KRYLOV = "arpack"
 #: own orthogonalisation (not batched) grows with k: hence many smaller slices.
 #: Measured on the synthetic problem (23,500 modes, 1,570 rows, band of 1,684
 #: constrained eigenvalues): 582.4 s one slice after another (k = 400), 419.5 s with
-#: up to 16 at once (k = 200); see benchmarks/README.md.
+#: up to 16 at once (k = 200); on the thesis fixing (2026-12-13, one mirror class of
+#: 23,273 modes under 1,570 rows, about 5,400 in the band) about 12 min per class in 4
+#: rounds, against about 26 min estimated one slice after another; see
+#: benchmarks/README.md.
 BAND_CONCURRENT = 16
 BAND_SLICE_MODES_CONCURRENT = 200
+
+
+def _project_rows_out(X: np.ndarray, R: np.ndarray, chunk: int = 512) -> np.ndarray:
+    """``X - R^T (R X)`` in place (``R`` with orthonormal rows), in column chunks so that
+    no second array of the size of ``X`` is formed."""
+    for c in range(0, X.shape[1], chunk):
+        X[:, c:c + chunk] -= R.T @ (R @ X[:, c:c + chunk])
+    return X
+
+
+def _weighted_gram(L: np.ndarray, w: np.ndarray, X: np.ndarray, chunk: int = 512) -> np.ndarray:
+    """``L^T diag(w) X`` in column chunks (no temporary of the size of ``X``)."""
+    out = np.empty((L.shape[1], X.shape[1]))
+    for c in range(0, X.shape[1], chunk):
+        out[:, c:c + chunk] = L.T @ (w[:, None] * X[:, c:c + chunk])
+    return out
 
 
 def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
@@ -396,11 +415,11 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
                                  progress=(lambda line: say(f"  band solver: {line}")) if say else None)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
     # (R_r, R_l have orthonormal rows) and restore left^T right = I
-    right = band.right - R_r.T @ (R_r @ band.right)
+    right = _project_rows_out(band.right, R_r)
     if symmetric:    # the symmetric caller uses the right basis only (a Rayleigh-Ritz step follows)
         left, err = right, band.health["biorth_error"]
     else:
-        left, err = eigen._biorthonormalise(right, band.left - R_l.T @ (R_l @ band.left))
+        left, err = eigen._biorthonormalise(right, _project_rows_out(band.left, R_l))
     band = eigen.BandModes(band.eigenvalues, right, left, dict(band.health, biorth_error=err), imag=band.imag)
     h = band.health
     health = {"band_solver": f"bordered shift-invert Arnoldi ({BAND_KRYLOV}), sliced", "band_solver_k": k_max,
@@ -628,13 +647,14 @@ def _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, hea
     health["max_abs_imag_omega2"] = float(np.abs(im[keep & ~cplx]).max()) if np.any(keep & ~cplx) else 0.0
     health["max_abs_imag_omega2_all"] = float(np.abs(im).max()) if im.size else 0.0
     w2 = np.where(np.abs(w2) <= zero_tol, 0.0, w2)[keep]
-    Qr, Ql = Qr[:, keep], Ql[:, keep]
+    if not np.all(keep):
+        Qr, Ql = Qr[:, keep], Ql[:, keep]
     if complex_pairs == "drop" and np.any(cplx):
         Ql = np.linalg.solve(Ql.T @ Qr, Ql.T).T        # re-biorthonormalise after dropping
     k = w2.size
     health["cond_eigenvectors_1"] = float(np.linalg.norm(Qr, 1) * np.linalg.norm(Ql, 1)) if k else 0.0
     health["orthogonality_error"] = float(np.abs(Ql.T @ Qr - np.eye(k)).max()) if k else 0.0
-    offdiag = Ql.T @ (omega2[:, None] * Qr) - np.diag(w2)
+    offdiag = _weighted_gram(Ql, omega2, Qr) - np.diag(w2)
     if k:
         health["stiffness_skew_rel"] = float(np.abs(offdiag).max() / scale)
         same = np.abs(w2[:, None] - w2[None, :]) <= 1e-9 * scale   # realified pairs and clusters
@@ -697,20 +717,27 @@ def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, me
         say(f"symmetry class {lab}: {idx.size} of {n} input modes")
         w2_c, Qr_c, Ql_c, h_c = _constrained_modes(omega2[idx], S_r[:, idx], None if S_l is None else S_l[:, idx],
                                                    w2_max, rank_rtol, complex_pairs, method, progress)
-        parts.append((idx, w2_c, Qr_c, Ql_c))
+        parts.append([idx, w2_c, Qr_c, Ql_c])
         per_class[int(lab)] = h_c
     k = sum(p[1].size for p in parts)
     w2 = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0)
+    order = np.argsort(w2, kind="stable")
+    position = np.empty(k, dtype=np.intp)
+    position[order] = np.arange(k)        # column of each class's mode in the merged order
+    # filled in the final order, each class's part freed once placed: at thesis size the
+    # merged bases are 2 x 4 GB, and a reordering copy of them ran out of memory
     Qr = np.zeros((n, k))
     Ql = None if S_l is None else np.zeros((n, k))
     col = 0
-    for idx, w2_c, Qr_c, Ql_c in parts:
-        Qr[idx, col:col + w2_c.size] = Qr_c
+    for part in parts:
+        idx, w2_c = part[0], part[1]
+        cols = position[col:col + w2_c.size]
+        Qr[np.ix_(idx, cols)] = part[2]
         if Ql is not None:
-            Ql[idx, col:col + w2_c.size] = Ql_c
+            Ql[np.ix_(idx, cols)] = part[3]
+        part[2] = part[3] = None
         col += w2_c.size
-    order = np.argsort(w2, kind="stable")
-    return w2[order], Qr[:, order], None if Ql is None else Ql[:, order], _merge_class_health(per_class)
+    return w2[order], Qr, Ql, _merge_class_health(per_class)
 
 
 def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
