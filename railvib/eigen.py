@@ -490,34 +490,58 @@ def _assemble(lams: list, rights: list, lefts: list, imags: list, lam_max: float
     return lam[idx], x, y, im[idx]
 
 
+class _Accepted:
+    """The eigenpairs accepted so far, slice by slice in ascending order.
+
+    ``covered``: every eigenvalue below it has been accepted. :meth:`take` accepts the
+    part of a slice above ``covered`` and counts, where the slice overlaps the covered
+    range, its eigenvalues there against those already accepted (``overlap_checked``,
+    ``overlap_mismatch``: found by one slice and not by the other, should be 0).
+    """
+
+    def __init__(self, scale: float):
+        self.scale = scale
+        self.covered = -np.inf
+        self.lams: list = []
+        self.rights: list = []
+        self.lefts: list = []
+        self.imags: list = []
+        self.overlap_checked = 0
+        self.overlap_mismatch = 0
+
+    def take(self, s: _Slice) -> int:
+        if np.isfinite(self.covered) and self.lams:
+            done = np.concatenate(self.lams)
+            found = int(np.count_nonzero((s.lam_r.real > s.lo) & (s.lam_r.real <= self.covered)))
+            known = int(np.count_nonzero((done > s.lo) & (done <= self.covered)))
+            self.overlap_checked += known
+            self.overlap_mismatch += abs(found - known)
+        lam_s, x, y, im = _accept(s, self.covered, s.hi, self.scale)
+        self.lams.append(lam_s)
+        self.rights.append(x)
+        self.lefts.append(y)
+        self.imags.append(im)
+        self.covered = s.hi
+        return lam_s.size
+
+    def assemble(self, lam_max: float):
+        """:func:`_assemble` of the accepted pairs (frees the parts)."""
+        return _assemble(self.lams, self.rights, self.lefts, self.imags, lam_max)
+
+
 def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
                    krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress):
     """:func:`sliced_spectrum` with ``concurrent`` slices solved at once (batched solves)."""
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
     covered = -np.inf
-    lams, rights, lefts, imags = [], [], [], []
     pending: list[tuple[int, _Slice]] = []     # (number, slice): solved, not yet accepted
-    max_imag, n_slices, overlap_checked, overlap_mismatch, n_rounds = 0.0, 0, 0, 0, 0
+    max_imag, n_slices, n_rounds = 0.0, 0, 0
     batches = columns = stalled = 0
     last = None
     say = progress or (lambda line: None)
 
-    def take(s: _Slice) -> int:
-        nonlocal covered, overlap_checked, overlap_mismatch
-        if np.isfinite(covered) and lams:
-            done = np.concatenate(lams)
-            found = int(np.count_nonzero((s.lam_r.real > s.lo) & (s.lam_r.real <= covered)))
-            known = int(np.count_nonzero((done > s.lo) & (done <= covered)))
-            overlap_checked += known
-            overlap_mismatch += abs(found - known)
-        lam_s, x, y, im = _accept(s, covered, s.hi, scale)
-        lams.append(lam_s)
-        rights.append(x)
-        lefts.append(y)
-        imags.append(im)
-        covered = s.hi
-        return lam_s.size
+    acc = _Accepted(scale)
 
     while covered < lam_max:
         if not np.isfinite(covered):       # the first slice alone: the k lowest eigenvalues
@@ -545,7 +569,8 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
                 say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2, {s.lam_r.size} eigenvalues: inside the "
                     "covered range, not needed")
                 continue
-            got = take(s)
+            got = acc.take(s)
+            covered = acc.covered
             empty = np.zeros((n, 0))
             last = dataclasses.replace(s, right=empty, left=empty)   # planning needs its eigenvalues only
             say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2 ({krylov}), {s.lam_r.size} eigenvalues, "
@@ -562,8 +587,9 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
     for num, s in pending:     # beyond the band: counted for the record only
         say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2: beyond the band, not needed")
     pending = last = None
-    lam, x, y, im = _assemble(lams, rights, lefts, imags, lam_max)
+    lam, x, y, im = acc.assemble(lam_max)
     y, err = _biorthonormalise(x, y)
+    overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch:
         say(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
     return BandModes(lam, x, y, dict(method="slices", krylov=krylov, max_rel_imag=max_imag, biorth_error=err,
@@ -698,25 +724,10 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
     k_max = min(slice_modes, n - 2)
     sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max
     covered = -np.inf          # every eigenvalue below this has been accepted
-    lams, rights, lefts, imags = [], [], [], []
     stash = None               # a slice beyond a gap, accepted once the gap is filled
-    max_imag, n_slices, overlap_checked, overlap_mismatch = 0.0, 0, 0, 0
+    max_imag, n_slices = 0.0, 0
 
-    def take(s: _Slice):
-        nonlocal covered, overlap_checked, overlap_mismatch
-        if np.isfinite(covered) and lams:
-            done = np.concatenate(lams)
-            found = int(np.count_nonzero((s.lam_r.real > s.lo) & (s.lam_r.real <= covered)))
-            known = int(np.count_nonzero((done > s.lo) & (done <= covered)))
-            overlap_checked += known
-            overlap_mismatch += abs(found - known)
-        lam_s, x, y, im = _accept(s, covered, s.hi, scale)
-        lams.append(lam_s)
-        rights.append(x)
-        lefts.append(y)
-        imags.append(im)
-        covered = s.hi
-        return lam_s.size
+    acc = _Accepted(scale)
 
     while covered < lam_max:
         n_slices += 1
@@ -729,13 +740,15 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
                          f"({s.seconds:.1f} s)")
             stash = s if stash is None or s.lo < stash.lo else stash
         else:
-            got = take(s)
+            got = acc.take(s)
+            covered = acc.covered
             if progress:
                 progress(f"slice {n_slices}: shift {sigma:.6g} rad^2/s^2 ({krylov}), {k} eigenvalues, "
                          f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz, "
                          f"{s.seconds:.1f} s")
             if stash is not None and stash.lo <= covered:
-                got = take(stash)
+                got = acc.take(stash)
+                covered = acc.covered
                 if progress:
                     progress(f"slice kept beyond the gap (shift {stash.sigma:.6g}): accepted {got}, certified up "
                              f"to f = {np.sqrt(max(stash.hi, 0)) / (2 * np.pi):.2f} Hz")
@@ -746,8 +759,9 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         target = stash.lo if stash is not None else lam_max
         sigma, k = _plan(covered, target, density, lam0, k_max)
     s = stash = None
-    lam, x, y, im = _assemble(lams, rights, lefts, imags, lam_max)
+    lam, x, y, im = acc.assemble(lam_max)
     y, err = _biorthonormalise(x, y)
+    overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch and progress:
         progress(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
     return BandModes(lam, x, y, dict(method="slices", krylov=krylov, max_rel_imag=max_imag, biorth_error=err,

@@ -544,14 +544,20 @@ def test_band_solver_in_several_slices_equals_dense(skew, krylov, monkeypatch):
     assert hb["band_solver_overlap_mismatch"] == 0
     # one numbered line per slice ("slice kept beyond the gap" re-reports one of them)
     assert sum(re.search(r"band solver: slice \d+:", line) is not None for line in lines) == hb["band_solver_slices"]
-    assert wd.size == wb.size
-    el = wd > 0
-    assert np.max(np.abs(wb[el] - wd[el]) / wd[el]) < 1e-9
-    Ld = Qd if Ld is None else Ld
-    Lb = Qb if Lb is None else Lb
-    P_d, P_b = Qd[:, el] @ Ld[:, el].T, Qb[:, el] @ Lb[:, el].T
-    assert np.abs(P_b - P_d).max() / np.abs(P_d).max() < 1e-8
+    _assert_same_band((wd, Qd, Ld), (wb, Qb, Lb))
     assert hb["orthogonality_error"] < 1e-10
+
+
+def _assert_same_band(ref, got):
+    """Same eigenvalues (1e-9) and spectral projector of the elastic band (1e-8)."""
+    (w_ref, Q_ref, L_ref), (w_got, Q_got, L_got) = ref, got
+    assert w_ref.size == w_got.size
+    el = w_ref > 0
+    assert np.max(np.abs(w_got[el] - w_ref[el]) / w_ref[el]) < 1e-9
+    L_ref = Q_ref if L_ref is None else L_ref
+    L_got = Q_got if L_got is None else L_got
+    P_ref, P_got = Q_ref[:, el] @ L_ref[:, el].T, Q_got[:, el] @ L_got[:, el].T
+    assert np.abs(P_got - P_ref).max() / np.abs(P_ref).max() < 1e-8
 
 
 def test_join_equals_couple_then_fix():
@@ -616,13 +622,8 @@ def test_concurrent_slices_equal_sequential(skew, monkeypatch):
     assert h4["band_solver_overlap_mismatch"] == 0 and h4["band_solver_overlap_checked"] > 0
     assert sum(re.search(r"band solver: slice \d+:", line) is not None for line in lines) == h4["band_solver_slices"]
     assert any("slices at once" in line for line in lines)
-    assert w1.size == w4.size > 100
-    el = w1 > 0
-    assert np.max(np.abs(w4[el] - w1[el]) / w1[el]) < 1e-9
-    L1 = Q1 if L1 is None else L1
-    L4 = Q4 if L4 is None else L4
-    P1, P4 = Q1[:, el] @ L1[:, el].T, Q4[:, el] @ L4[:, el].T
-    assert np.abs(P4 - P1).max() / np.abs(P1).max() < 1e-8
+    assert w1.size > 100
+    _assert_same_band((w1, Q1, L1), (w4, Q4, L4))
     assert h4["orthogonality_error"] < 1e-10
 
 
