@@ -357,8 +357,9 @@ BAND_KRYLOV = "arpack"
 #: Measured on the synthetic problem (23,500 modes, 1,570 rows, band of 1,684
 #: constrained eigenvalues): 582.4 s one slice after another (k = 400), 419.5 s with
 #: up to 16 at once (k = 200); on the thesis fixing (2026-12-13, one mirror class of
-#: 23,273 modes under 1,570 rows, about 5,400 in the band) about 12 min per class in 4
-#: rounds, against about 26 min estimated one slice after another; see
+#: 23,273 modes under 1,570 rows, about 5,400 in the band) 12.4 and 13.3 min for the
+#: two classes' row bases and bands, in 4 rounds each, against about 26 min per class
+#: estimated one slice after another; see
 #: benchmarks/README.md.
 BAND_CONCURRENT = 16
 BAND_SLICE_MODES_CONCURRENT = 200
