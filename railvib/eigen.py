@@ -252,22 +252,24 @@ class _Slice:
         return self.sigma + self.radius
 
 
+def _run_krylov(krylov: str, solve, n: int, sigma: float, k: int, trans: str, tol: float):
+    """The Krylov method named, falling back to ARPACK (whose restarts converge) when
+    block Arnoldi does not converge in its basis."""
+    try:
+        return KRYLOV[krylov](solve, n, sigma, k, trans, tol)
+    except RuntimeError as err:
+        if krylov == "arpack":
+            raise
+        log.warning("%s; ARPACK used for this slice", err)
+        return _krylov_arpack(solve, n, sigma, k, trans, tol)
+
+
 def _solve_slice(factor, n: int, sigma: float, k: int, *, symmetric: bool, krylov: str, tol: float,
                  margin: float = 0.98) -> _Slice:
     ts = time.perf_counter()
     solve = factor(sigma)
-
-    def run(trans):
-        try:
-            return KRYLOV[krylov](solve, n, sigma, k, trans, tol)
-        except RuntimeError as err:     # block Arnoldi did not converge in its basis: ARPACK restarts
-            if krylov == "arpack":
-                raise
-            log.warning("%s; ARPACK used for this slice", err)
-            return _krylov_arpack(solve, n, sigma, k, trans, tol)
-
-    lr, xr = run("N")
-    ll, yl = (lr, xr) if symmetric else run("T")
+    lr, xr = _run_krylov(krylov, solve, n, sigma, k, "N", tol)
+    ll, yl = (lr, xr) if symmetric else _run_krylov(krylov, solve, n, sigma, k, "T", tol)
     radius = margin * float(np.abs(lr - sigma).max())
     return _Slice(sigma, radius, lr, xr, ll, yl, time.perf_counter() - ts)
 
@@ -345,7 +347,7 @@ def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: b
     def run(i: int, trans: str) -> None:
         sigma, k = plans[i]
         try:
-            found[i, trans] = KRYLOV[krylov](lambda b, tr: batcher.solve(i, b, tr), n, sigma, k, trans, tol)
+            found[i, trans] = _run_krylov(krylov, lambda b, tr: batcher.solve(i, b, tr), n, sigma, k, trans, tol)
         except BaseException as err:   # re-raised in the calling thread below
             found[i, trans] = err
         finally:
