@@ -294,6 +294,30 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
     return dict(lam=lam_k, x=x, y=y, health=h)
 
 
+def _enriched_class(job) -> dict:
+    """Band modes and enrichment Ritz pairs of one symmetry class, on the kept DOFs (a job
+    of :func:`railvib.soil._run_classes`; progress lines are returned, not logged)."""
+    i, n_classes, parity, q, k, m, e_op, f_full, lam_max, shift, shift_hz, solver, complex_pairs, live = job
+    lines = []
+    emit = live or lines.append
+    tc = time.perf_counter()
+    kc, mc, band, psi_c = soil.class_band(q, k, m, lam_max, solver,
+                                          progress=lambda line: emit(f"class {i + 1}: {line}"))
+    t_band = time.perf_counter() - tc
+    near = np.abs(band.eigenvalues - shift)
+    if near.size and near.min() < 1e-6 * lam_max:
+        raise ValueError(f"shift_hz = {shift_hz} Hz coincides with a band eigenvalue "
+                         f"(class {i + 1}); choose another shift")
+    te = time.perf_counter()
+    enr = _enrich_class(q, kc, mc, band, psi_c, f_full, shift, emit, f"class {i + 1}/{n_classes}",
+                        complex_pairs)
+    return dict(i=i, parity=parity, n=int(q.shape[1]), lam_band=band.eigenvalues, lam_enr=enr["lam"],
+                phi=[e_op @ (q @ band.right), e_op @ (q @ enr["x"])],
+                psi=[e_op @ (q @ psi_c), e_op @ (q @ enr["y"])],
+                band_health=band.health, enrichment_health=enr["health"], band_seconds=t_band,
+                enrichment_seconds=time.perf_counter() - te, lines=lines)
+
+
 def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing_m: float,
                          solver: dict | None = None, shift_hz: float | None = None,
                          complex_pairs: str = "realify", progress=None) -> ModalSet:
@@ -305,7 +329,8 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         As in :func:`railvib.soil.layer_modes`: block size (lx, ly, lz) in m, requested
         cell sizes (hx, hy, hz) in m, Young's modulus in Pa, Poisson's ratio, density in
         kg/m^3, band top in Hz, solver options. The symmetry split is always used;
-        ``solver["workers"]`` is accepted but the classes are solved in sequence.
+        with ``solver["workers"] > 1`` the classes (band and enrichment) are solved in
+        that many processes, each with one BLAS thread.
     constraint_spacing_m : float
         Lattice spacing in m of the enrichment load points on each face (use the
         ``constraint_spacing_m`` of the coupling / fixing that follows).
@@ -366,38 +391,39 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     classes = fdgrid.symmetry_classes(grid)
     say(f"enriched layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, modes to {f_max} Hz, "
         f"{sel.size} load points at {cs} m, shift {shift:.4g} rad^2/s^2")
+    workers = int(solver.get("workers", 1))
+    live = say if workers <= 1 else None        # worker processes return their lines with the class
+    jobs = [(i, len(classes), parity, q, k, m, e_op, f_full, lam_max, shift, shift_hz, solver, complex_pairs,
+             live) for i, (parity, q) in enumerate(classes)]
+    results = []
+    for res in soil._run_classes(jobs, workers, solve=_enriched_class):
+        for line in res["lines"]:
+            say(line)
+        results.append(res)
     lams, phis, psis, is_enr = [], [], [], []
     band_info, enr_info = [], []
     max_imag_band, biorth_band = 0.0, 0.0
     t_band = t_enr = 0.0
-    for i, (parity, q) in enumerate(classes):
-        tc = time.perf_counter()
-        kc, mc, band, psi_c = soil.class_band(q, k, m, lam_max, solver,
-                                              progress=lambda line, i=i: say(f"class {i + 1}: {line}"))
-        t_band += time.perf_counter() - tc
-        near = np.abs(band.eigenvalues - shift)
-        if near.size and near.min() < 1e-6 * lam_max:
-            raise ValueError(f"shift_hz = {shift_hz} Hz coincides with a band eigenvalue "
-                             f"(class {i + 1}); choose another shift")
-        max_imag_band = max(max_imag_band, band.health["max_rel_imag"])
-        biorth_band = max(biorth_band, band.health["biorth_error"])
-        band_info.append(dict(parity=list(parity), n=int(q.shape[1]), modes=int(band.eigenvalues.size),
-                              method=band.health["method"]))
-        te = time.perf_counter()
-        enr = _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, f"class {i + 1}/{len(classes)}",
-                            complex_pairs)
-        t_enr += time.perf_counter() - te
-        enr_info.append(dict(parity=list(parity), **enr["health"]))
-        lams += [band.eigenvalues, enr["lam"]]
-        phis += [e_op @ (q @ band.right), e_op @ (q @ enr["x"])]
-        psis += [e_op @ (q @ psi_c), e_op @ (q @ enr["y"])]
-        is_enr += [np.zeros(band.eigenvalues.size, bool), np.ones(enr["lam"].size, bool)]
+    for res in sorted(results, key=lambda r: r["i"]):
+        band_h, parity = res["band_health"], res["parity"]
+        t_band += res["band_seconds"]
+        t_enr += res["enrichment_seconds"]
+        max_imag_band = max(max_imag_band, band_h["max_rel_imag"])
+        biorth_band = max(biorth_band, band_h["biorth_error"])
+        band_info.append(dict(parity=list(parity), n=res["n"], modes=int(res["lam_band"].size),
+                              method=band_h["method"]))
+        enr_info.append(dict(parity=list(parity), **res["enrichment_health"]))
+        lams += [res["lam_band"], res["lam_enr"]]
+        phis += res["phi"]
+        psis += res["psi"]
+        is_enr += [np.zeros(res["lam_band"].size, bool), np.ones(res["lam_enr"].size, bool)]
+        res["phi"] = res["psi"] = None
     lam = np.concatenate(lams)
     enr_mask = np.concatenate(is_enr)
     order = np.argsort(lam, kind="stable")
     lam, enr_mask = lam[order], enr_mask[order]
-    shapes = np.hstack(phis)[:, order]
-    left = np.hstack(psis)[:, order]
+    shapes = soil.place_columns(phis, order)
+    left = soil.place_columns(psis, order)
     rigid = (np.abs(lam) < soil.RIGID_TOL * lam_max) & ~enr_mask
     freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
     freq_hz[rigid] = 0.0

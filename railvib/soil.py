@@ -200,11 +200,12 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         biorth = max(biorth, band_health["biorth_error"])
         class_info.append(dict(parity=list(parity), n=q_size, modes=int(lam_c.size),
                                method=band_health["method"], seconds=round(band_health["class_seconds"], 3)))
+    del results                # the class blocks are now held by phis and psis only
     lam = np.concatenate(lams)
     order = np.argsort(lam, kind="stable")
     lam = lam[order]
-    shapes = np.hstack(phis)[:, order]
-    left = np.hstack(psis)[:, order]
+    shapes = place_columns(phis, order)
+    left = place_columns(psis, order)
     rigid = np.abs(lam) < RIGID_TOL * lam_max
     freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
     freq_hz[rigid] = 0.0
@@ -227,6 +228,22 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
     return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
                     groups=groups, mass_kg=mass_kept, attrs=dict(provenance=provenance, health=health))
+
+
+def place_columns(blocks: list, order: np.ndarray) -> np.ndarray:
+    """``np.hstack(blocks)[:, order]`` in one allocation; the list's blocks are released
+    (set to None) as they are placed, so the peak is about one copy, not three."""
+    n = sum(b.shape[1] for b in blocks)
+    rows = blocks[0].shape[0] if blocks else 0
+    pos = np.empty(n, np.int64)
+    pos[order] = np.arange(n)
+    out = np.empty((rows, n), dtype=np.result_type(*blocks) if blocks else float)
+    at = 0
+    for j, b in enumerate(blocks):
+        out[:, pos[at:at + b.shape[1]]] = b
+        at += b.shape[1]
+        blocks[j] = None
+    return out
 
 
 def class_band(q, k, m, lam_max, solver: dict | None = None, progress=None):
@@ -281,11 +298,16 @@ def _solve_class(job):
     return i, parity, int(q.shape[1]), band.eigenvalues, phi, psi, health, lines
 
 
-def _run_classes(jobs, workers: int):
-    """Solve the classes in order, or in ``workers`` processes with one BLAS thread each."""
+def _run_classes(jobs, workers: int, solve=None):
+    """Solve the classes in order, or in ``workers`` processes with one BLAS thread each.
+
+    ``solve(job)`` (default :func:`_solve_class`) must be a module-level function; the
+    results are yielded as they complete (in order when ``workers <= 1``).
+    """
+    solve = solve or _solve_class
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
-            yield _solve_class(job)
+            yield solve(job)
         return
     import concurrent.futures as cf
     import multiprocessing as mp
@@ -293,16 +315,16 @@ def _run_classes(jobs, workers: int):
     # fork: the workers share the parent's matrices without pickling; each limits its
     # BLAS to one thread (two workers with two threads each on two cores thrash).
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
-        futures = [pool.submit(_solve_class_one_thread, job) for job in jobs]
+        futures = [pool.submit(_one_thread, solve, job) for job in jobs]
         for fut in cf.as_completed(futures):
             yield fut.result()
 
 
-def _solve_class_one_thread(job):
+def _one_thread(solve, job):
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return _solve_class(job)
+        return solve(job)
 
 
 def _kept_mass(e_op: sp.csr_matrix, m: np.ndarray, virtual: np.ndarray) -> np.ndarray:

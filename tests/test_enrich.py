@@ -73,6 +73,20 @@ def block():
     return plain, enr
 
 
+def test_classes_in_worker_processes_equal_the_sequential_solve(block):
+    """solver workers = 2: the classes (band and enrichment) run in two processes; the
+    result is the sequential one (same arithmetic, one BLAS thread each)."""
+    _, enr = block
+    lines = []
+    par = enriched_layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX, constraint_spacing_m=CS,
+                               solver={"workers": 2}, progress=lines.append)
+    assert np.array_equal(par.freq_hz, enr.freq_hz)
+    assert np.abs(par.shapes - enr.shapes).max() <= 1e-12 * np.abs(enr.shapes).max()
+    assert np.abs(par.left_shapes - enr.left_shapes).max() <= 1e-12 * np.abs(enr.left_shapes).max()
+    assert par.attrs["enrichment"] == enr.attrs["enrichment"]
+    assert sum(line.startswith("class ") and "enrichment Ritz pairs" in line for line in lines) == 8
+
+
 def test_band_modes_are_reproduced(block):
     plain, enr = block
     h = enr.attrs["health"]

@@ -86,6 +86,15 @@ def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
                                        atol=1e-8 * np.abs(np.outer(small_block.shapes[:, r], small_block.left[:, r])).max())
 
 
+def test_classes_in_worker_processes_equal_the_sequential_solve(small_block):
+    """solver workers = 2: the 8 classes in two processes, merged in one allocation
+    (soil.place_columns); the same modes as in sequence, bit for bit in the frequencies."""
+    par = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0, solver=dict(workers=2))
+    assert np.array_equal(par.freq_hz, small_block.freq_hz)
+    assert np.abs(par.shapes - small_block.shapes).max() <= 1e-12 * np.abs(small_block.shapes).max()
+    assert np.abs(par.left - small_block.left).max() <= 1e-12 * np.abs(small_block.left).max()
+
+
 def test_left_and_right_vectors_are_biorthonormal_on_the_full_grid():
     grid = fdgrid.Grid.from_size((3.0, 4.0, 2.0), (0.5, 0.5, 0.4))
     k, m = fdgrid.system_matrices(grid, E, NU, RHO)
