@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import time
 import warnings
 from dataclasses import dataclass, field
 from os import PathLike
@@ -62,7 +63,8 @@ import scipy.sparse as sp
 
 from railvib import h5io
 from railvib._checks import nonnegative, positive
-from railvib.modalset import ModalSet, check_dof_fields, dof_subset, read_common, subset_groups, write_common
+from railvib.modalset import (ModalSet, check_dof_fields, dof_subset, read_common, subset_dof_fields, subset_groups,
+                              write_common)
 
 __all__ = [
     "DampedModalSet", "TruncationWarning", "SpectrumWarning", "scale", "couple", "fix",
@@ -702,13 +704,21 @@ def _merge_class_health(per_class: dict) -> dict:
     return out
 
 
-def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, method, progress, labels):
+def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, method, progress, labels,
+                          form=None):
     """:func:`_constrained_modes` per symmetry class, merged (ascending eigenvalues).
 
     Exact when the constraint rows couple no two classes (their row space is the sum of
     the classes' row spaces), e.g. mirror-invariant rows on modes of definite parity
     (:mod:`railvib.mirror`). Each class's problem has its modes only, so a bordered
     solve costs ``n_c r`` and the class's band needs fewer slices.
+
+    ``form(idx, Q, side)``, if given, maps a class's right (``side="r"``) or left
+    (``"l"``) modal vectors ``Q`` (on the input modes ``idx``) to what is merged
+    instead (e.g. the physical shapes on the kept DOFs), as soon as the class is
+    solved: the merged bases then never hold the block-sparse n x k modal
+    coordinates (2 x 4.3 GB at thesis size, 2026-12-13). Returns ``w2, Qr, Ql,
+    health`` with ``Qr``, ``Ql`` merged from ``form``'s outputs.
     """
     say = progress or (lambda s: None)
     n = omega2.size
@@ -718,6 +728,11 @@ def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, me
         say(f"symmetry class {lab}: {idx.size} of {n} input modes")
         w2_c, Qr_c, Ql_c, h_c = _constrained_modes(omega2[idx], S_r[:, idx], None if S_l is None else S_l[:, idx],
                                                    w2_max, rank_rtol, complex_pairs, method, progress)
+        if form is not None:
+            t0 = time.perf_counter()
+            Qr_c = form(idx, Qr_c, "r")
+            Ql_c = None if Ql_c is None else form(idx, Ql_c, "l")
+            say(f"  class {lab}: shapes formed on {Qr_c.shape[0]} DOFs, {time.perf_counter() - t0:.1f} s")
         parts.append([idx, w2_c, Qr_c, Ql_c])
         per_class[int(lab)] = h_c
     k = sum(p[1].size for p in parts)
@@ -727,18 +742,37 @@ def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, me
     position[order] = np.arange(k)        # column of each class's mode in the merged order
     # filled in the final order, each class's part freed once placed: at thesis size the
     # merged bases are 2 x 4 GB, and a reordering copy of them ran out of memory
-    Qr = np.zeros((n, k))
-    Ql = None if S_l is None else np.zeros((n, k))
+    rows = n if form is None else (parts[0][2].shape[0] if parts else 0)
+    Qr = np.zeros((rows, k))
+    Ql = None if S_l is None else np.zeros((rows, k))
     col = 0
     for part in parts:
         idx, w2_c = part[0], part[1]
         cols = position[col:col + w2_c.size]
-        Qr[np.ix_(idx, cols)] = part[2]
+        target = np.ix_(idx, cols) if form is None else (slice(None), cols)
+        Qr[target] = part[2]
         if Ql is not None:
-            Ql[np.ix_(idx, cols)] = part[3]
+            Ql[target] = part[3]
         part[2] = part[3] = None
         col += w2_c.size
     return w2[order], Qr, Ql, _merge_class_health(per_class)
+
+
+def _stacked_shapes(bases: list, rows: list, mode_off: np.ndarray, idx: np.ndarray, Q: np.ndarray,
+                    chunk: int = 2048) -> np.ndarray:
+    """``Phi_stacked[keep, idx] @ Q`` for block-diagonal stacked sets: set i's shapes
+    ``bases[i]`` on its kept rows ``rows[i]``, its modes ``mode_off[i]:mode_off[i+1]``.
+    Formed in row blocks; the result is (sum of rows, Q.shape[1])."""
+    out = np.empty((sum(r.size for r in rows), Q.shape[1]))
+    at = 0
+    for i, (base, r) in enumerate(zip(bases, rows)):
+        sel = (idx >= mode_off[i]) & (idx < mode_off[i + 1])
+        local, Qi = idx[sel] - mode_off[i], Q[sel]
+        for c in range(0, r.size, chunk):
+            rc = r[c:c + chunk]
+            out[at + c:at + c + rc.size] = base[np.ix_(rc, local)] @ Qi if local.size else 0.0
+        at += r.size
+    return out
 
 
 def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
@@ -991,20 +1025,25 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     S_r = np.hstack([_matmul(b, ms.shapes) for b, ms in zip(blocks, sets)])
     S_l = None if symmetric else np.hstack([_matmul(b, ms.left) for b, ms in zip(blocks, sets)])
     omega2 = np.concatenate([ms.omega_rad_s ** 2 for ms in sets])
-    if classes is None:
-        w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
-                                                complex_pairs, method, progress)
-    else:
-        labels = _check_classes(classes, omega2.size, "classes")
-        w2, Qr, Ql, health = _constrained_by_class(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
-                                                   complex_pairs, method, progress, labels)
     mode_off = np.concatenate([[0], np.cumsum([ms.n_modes for ms in sets])]).astype(int)
     n_total = int(offsets[-1])
     keep = np.arange(n_total) if dofs is None else dof_subset(dofs, n_total)
     rows = [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(sets))]
-    shapes = np.vstack([ms.shapes[r] @ Qr[mode_off[i]:mode_off[i + 1]] for i, (ms, r) in enumerate(zip(sets, rows))])
-    left = None if symmetric else np.vstack([ms.left[r] @ Ql[mode_off[i]:mode_off[i + 1]]
-                                             for i, (ms, r) in enumerate(zip(sets, rows))])
+
+    def form(idx, Q, side):
+        """Physical shapes on the kept DOFs of the stacked modes ``idx`` times ``Q``."""
+        return _stacked_shapes([ms.shapes if side == "r" else ms.left for ms in sets], rows, mode_off, idx, Q)
+
+    if classes is None:
+        w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                                complex_pairs, method, progress)
+        every = np.arange(omega2.size)
+        shapes = form(every, Qr, "r")
+        left = None if symmetric else form(every, Ql, "l")
+    else:
+        labels = _check_classes(classes, omega2.size, "classes")
+        w2, shapes, left, health = _constrained_by_class(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
+                                                         complex_pairs, method, progress, labels, form=form)
     groups = {}
     for nm, ms, off in zip(names, sets, offsets):
         groups.update({f"{nm}:{k}": v + off for k, v in ms.groups.items()})
@@ -1224,6 +1263,15 @@ class DampedModalSet:
 
 
 # --------------------------------------------------------------------------- damp
+def _scaled_columns(X: np.ndarray, src: np.ndarray, scale: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """``X[:, src] * scale`` (complex) in row blocks: one output allocation, no
+    temporary of the size of X."""
+    out = np.empty((X.shape[0], src.size), complex)
+    for r in range(0, X.shape[0], chunk):
+        out[r:r + chunk] = X[r:r + chunk, src] * scale
+    return out
+
+
 def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
     """Rayleigh damping ``C = alpha M + beta K`` on undamped modes (thesis Sec. 3.5).
 
@@ -1268,26 +1316,28 @@ def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
     under = (disc < 0) & ~jordan
     over = (disc > 0) & ~jordan
     phi, psi = ms.shapes, ms.left
-    lam_list, u_cols, w_cols, norm_err = [], [], [], 0.0
+    # the entries in mode order: one per underdamped mode, two per overdamped one
+    src, lam, scale = [], [], []
     for r in range(ms.n_modes):
         if under[r]:
             wd = half_split[r]
-            s = 1.0 / np.sqrt(2j * wd)
-            lam_list.append(complex(-0.5 * c[r], wd))
-            u_cols.append(phi[:, r] * s)
-            w_cols.append(psi[:, r] * s)
-            norm_err = max(norm_err, abs((2 * lam_list[-1] + c[r]) * s * s - 1.0))
+            src.append(r)
+            lam.append(complex(-0.5 * c[r], wd))
+            scale.append(1.0 / np.sqrt(2j * wd))
         elif over[r]:
             for sign in (+1.0, -1.0):
                 lr = -0.5 * c[r] + sign * half_split[r]
-                s = 1.0 / np.sqrt(complex(2.0 * (2.0 * lr + c[r])))
-                lam_list.append(complex(lr, 0.0))
-                u_cols.append(phi[:, r] * s)
-                w_cols.append(psi[:, r] * s)
-                norm_err = max(norm_err, abs((2 * lr + c[r]) * 2 * s * s - 1.0))
-    n = len(lam_list)
-    U = np.column_stack(u_cols) if n else np.zeros((ms.ndof, 0), complex)
-    W = np.column_stack(w_cols) if n else np.zeros((ms.ndof, 0), complex)
+                src.append(r)
+                lam.append(complex(lr, 0.0))
+                scale.append(1.0 / np.sqrt(complex(2.0 * (2.0 * lr + c[r]))))
+    src = np.asarray(src, dtype=np.int64)
+    lam_arr, scale = np.asarray(lam, dtype=complex), np.asarray(scale, dtype=complex)
+    n = src.size
+    # (2 lambda + c) s^2 = 1 for an oscillatory entry, 2 (2 lambda + c) s^2 = 1 for a real one
+    fac = np.where(lam_arr.imag == 0, 2.0, 1.0)
+    norm_err = float(np.abs((2 * lam_arr + c[src]) * fac * scale * scale - 1.0).max()) if n else 0.0
+    U = _scaled_columns(phi, src, scale)
+    W = None if ms.is_symmetric else _scaled_columns(psi, src, scale)
     jl = None if ms.is_symmetric else psi[:, jordan].real.copy()
     zeta = np.divide(c, 2 * w, out=np.full_like(c, np.inf), where=w > 0)
     health = {"modes_in": int(ms.n_modes), "modes_kept": int(ms.n_modes), "n_entries": int(n),
@@ -1301,8 +1351,7 @@ def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
     attrs["provenance"] = {"operation": "damp", "beta_s": beta, "alpha_1_s": alpha,
                            "input": ms.attrs.get("provenance", {})}
     attrs["health"] = health
-    return DampedModalSet(eigenvalues=np.array(lam_list, dtype=complex), shapes=U,
-                          left_shapes=None if ms.is_symmetric else W,
+    return DampedModalSet(eigenvalues=lam_arr, shapes=U, left_shapes=W,
                           jordan_shapes=phi[:, jordan].real.copy(), jordan_left_shapes=jl,
                           jordan_sigma=-0.5 * c[jordan], coords=ms.coords, component=ms.component,
                           groups=ms.groups, mass_kg=ms.mass_kg, attrs=attrs)
@@ -1317,65 +1366,119 @@ def _real_phase(v: np.ndarray) -> complex:
     return np.conj(z) / abs(z) if z != 0 else 1.0 + 0j
 
 
-def _real_state_basis(dms: DampedModalSet, entries: np.ndarray, jordan_U, jordan_W, jordan_sigma):
-    """Real first-order modal form of the given entries and Jordan modes.
+class _StateLayout:
+    """Column layout of the real first-order modal form of some entries and Jordan modes.
 
-    Returns ``Ur (ndof, m)``, ``Wr (ndof, m)`` (None if symmetric), ``E (m, m)``,
-    ``F (m, m)`` with the modal equations ``E s' = F s + Wr^T f``, ``u = Ur s``.
+    A conjugate pair (lambda = a + i b, u, w), i.e. states eta, conj(eta), is written
+    with eta = (xi_1 + i xi_2)/sqrt(2): displacement basis ``sqrt(2) [Re u, -Im u]``,
+    ``E = diag(1, -1)``, ``F = [[a, -b], [-b, -a]]`` (a similarity of the complex form
+    ``(I) eta' = Lambda eta``). A real entry is the single state ``sqrt(2) u`` made real
+    by a unit phase (``E = F / lambda = +-1``). A Jordan mode (phi, psi, sigma) uses
+    the states (q', q): displacement ``[0, phi]``, ``E = [[0, 1], [1, c]]``,
+    ``F = [[1, 0], [0, -k]]`` with ``c = -2 sigma``, ``k = sigma^2``.
 
-    A conjugate pair (lambda = a + i b, u, w), i.e. states eta, conj(eta), is
-    written with eta = (xi_1 + i xi_2)/sqrt(2): displacement basis
-    ``sqrt(2) [Re u, -Im u]``, ``E = diag(1, -1)``, ``F = [[a, -b], [-b, -a]]``
-    (a similarity of the complex form ``(I) eta' = Lambda eta``). A real entry is the
-    single state ``sqrt(2) u`` made real by a unit phase (``E = F / lambda = +-1``).
-    A Jordan mode (phi, psi, sigma) uses the states (q', q): displacement ``[0, phi]``,
-    ``E = [[0, 1], [1, c]]``, ``F = [[1, 0], [0, -k]]`` with ``c = -2 sigma``,
-    ``k = sigma^2``.
+    Holds only the layout (columns, phases) and the sparse ``E``, ``F`` (m x m), so that
+    the real bases ``U_r`` may be formed on any rows (:meth:`real`) without forming
+    them on all DOFs.
     """
-    sym = dms.is_symmetric
-    lam = dms.eigenvalues[entries]
-    U, W = dms.shapes[:, entries], dms.left[:, entries]
-    ndof = dms.ndof
-    cplx = lam.imag > 0
-    m = 2 * int(cplx.sum()) + int((~cplx).sum()) + 2 * jordan_sigma.size
-    Ur = np.zeros((ndof, m))
-    Wr = None if sym else np.zeros((ndof, m))
-    E = np.zeros((m, m))
-    F = np.zeros((m, m))
-    j = 0
-    r2 = np.sqrt(2.0)
-    for r in range(lam.size):
-        a, b = lam[r].real, lam[r].imag
-        if cplx[r]:
-            Ur[:, j], Ur[:, j + 1] = r2 * U[:, r].real, -r2 * U[:, r].imag
-            if not sym:
-                Wr[:, j], Wr[:, j + 1] = r2 * W[:, r].real, -r2 * W[:, r].imag
-            E[j, j], E[j + 1, j + 1] = 1.0, -1.0
-            F[j:j + 2, j:j + 2] = [[a, -b], [-b, -a]]
-            j += 2
-        else:
-            pu = _real_phase(U[:, r])
-            pw = pu if sym else _real_phase(W[:, r])
-            for vec, p in ((U[:, r], pu), (W[:, r], pw)):
-                if np.abs((vec * p).imag).max(initial=0.0) > 1e-8 * np.abs(vec).max(initial=0.0):
+
+    def __init__(self, dms: DampedModalSet, entries: np.ndarray, jordan_sigma: np.ndarray):
+        sym = dms.is_symmetric
+        lam = dms.eigenvalues[entries]
+        cplx = lam.imag > 0
+        width = np.where(cplx, 2, 1)
+        self.start = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(np.int64) if lam.size else np.zeros(0, int)
+        n_e = int(width.sum())
+        self.jstart = n_e + 2 * np.arange(jordan_sigma.size, dtype=np.int64)
+        self.m = n_e + 2 * int(jordan_sigma.size)
+        self.cplx = cplx
+        real_idx = np.flatnonzero(~cplx)
+        self.phase_u = np.ones(lam.size, complex)
+        self.phase_w = np.ones(lam.size, complex)
+        e_real = np.ones(real_idx.size)
+        for k, r in enumerate(real_idx):
+            U_r = dms.shapes[:, entries[r]]
+            W_r = U_r if sym else dms.left[:, entries[r]]
+            pu = _real_phase(U_r)
+            pw = pu if sym else _real_phase(W_r)
+            for vec, ph in ((U_r, pu), (W_r, pw)):
+                if np.abs((vec * ph).imag).max(initial=0.0) > 1e-8 * np.abs(vec).max(initial=0.0):
                     raise ValueError(f"entry {int(entries[r])} has a real eigenvalue but its shape is not "
                                      f"real up to one complex factor; not a valid DampedModalSet")
-            Ur[:, j] = (r2 * U[:, r] * pu).real
-            if not sym:
-                Wr[:, j] = (r2 * W[:, r] * pw).real
-            e = (pu * pw).real
-            e = 1.0 if e >= 0 else -1.0
-            E[j, j], F[j, j] = e, e * a
-            j += 1
-    for s in range(jordan_sigma.size):
-        sg = jordan_sigma[s]
-        Ur[:, j + 1] = jordan_U[:, s]
-        if not sym:
-            Wr[:, j + 1] = jordan_W[:, s]
-        E[j:j + 2, j:j + 2] = [[0.0, 1.0], [1.0, -2.0 * sg]]
-        F[j:j + 2, j:j + 2] = [[1.0, 0.0], [0.0, -sg * sg]]
-        j += 2
-    return Ur, Wr, E, F
+            self.phase_u[r], self.phase_w[r] = pu, pw
+            e_real[k] = 1.0 if (pu * pw).real >= 0 else -1.0
+        rows, cols, e_val, f_val = [], [], [], []
+        j0 = self.start[cplx]
+        a, b = lam[cplx].real, lam[cplx].imag
+        # complex pairs: E = diag(1, -1), F = [[a, -b], [-b, -a]]
+        rows += [j0, j0 + 1, j0, j0 + 1]
+        cols += [j0, j0 + 1, j0 + 1, j0]
+        e_val += [np.ones(j0.size), -np.ones(j0.size), np.zeros(j0.size), np.zeros(j0.size)]
+        f_val += [a, -a, -b, -b]
+        jr = self.start[real_idx]
+        rows.append(jr)
+        cols.append(jr)
+        e_val.append(e_real)
+        f_val.append(e_real * lam[real_idx].real)
+        js, sg = self.jstart, np.asarray(jordan_sigma, float)
+        rows += [js, js + 1, js + 1, js]
+        cols += [js, js + 1, js, js + 1]
+        e_val += [np.zeros(js.size), -2.0 * sg, np.ones(js.size), np.ones(js.size)]
+        f_val += [np.ones(js.size), -sg * sg, np.zeros(js.size), np.zeros(js.size)]
+        r_all, c_all = np.concatenate(rows).astype(np.int64), np.concatenate(cols).astype(np.int64)
+        self.E = sp.csr_matrix((np.concatenate(e_val), (r_all, c_all)), shape=(self.m, self.m))
+        self.F = sp.csr_matrix((np.concatenate(f_val), (r_all, c_all)), shape=(self.m, self.m))
+        self.E.eliminate_zeros()
+        self.F.eliminate_zeros()
+
+    def real(self, Z: np.ndarray, ZJ: np.ndarray | None = None, side: str = "u") -> np.ndarray:
+        """The real basis on some rows: ``Z`` (rows, n_entries) complex entry shapes,
+        ``ZJ`` (rows, n_jordan) real Jordan shapes; ``side`` "u" (right) or "w" (left)."""
+        out = np.zeros((Z.shape[0], self.m))
+        r2 = np.sqrt(2.0)
+        jc = self.start[self.cplx]
+        zc = Z[:, self.cplx]
+        out[:, jc] = r2 * zc.real
+        out[:, jc + 1] = -r2 * zc.imag
+        if np.any(~self.cplx):
+            ph = (self.phase_u if side == "u" else self.phase_w)[~self.cplx]
+            out[:, self.start[~self.cplx]] = (r2 * Z[:, ~self.cplx] * ph).real
+        if self.jstart.size:
+            out[:, self.jstart + 1] = ZJ
+        return out
+
+
+def _real_state_basis(dms: DampedModalSet, entries: np.ndarray, jordan_U, jordan_W, jordan_sigma):
+    """Real first-order modal form of the given entries and Jordan modes (:class:`_StateLayout`).
+
+    Returns ``Ur (ndof, m)``, ``Wr (ndof, m)`` (None if symmetric), ``E (m, m)``,
+    ``F (m, m)`` (dense) with the modal equations ``E s' = F s + Wr^T f``, ``u = Ur s``.
+    """
+    lay = _StateLayout(dms, entries, np.asarray(jordan_sigma, float))
+    Ur = lay.real(dms.shapes[:, entries], jordan_U, "u")
+    Wr = None if dms.is_symmetric else lay.real(dms.left[:, entries], jordan_W, "w")
+    return Ur, Wr, lay.E.toarray(), lay.F.toarray()
+
+
+def _real_times_complex(A, Z: np.ndarray) -> np.ndarray:
+    """``A @ Z`` for real ``A`` (dense or sparse) and complex ``Z`` as two real products
+    (numpy would promote a dense ``A`` to complex: twice the memory, four times the work)."""
+    out = np.empty((A.shape[0], Z.shape[1]), complex)
+    out.real = A @ np.ascontiguousarray(Z.real)
+    out.imag = A @ np.ascontiguousarray(Z.imag)
+    return out
+
+
+def _complex_eigvecs(w: np.ndarray, v: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Columns ``idx`` (entries with ``Im w >= 0``) of dgeev's real eigenvector array as
+    complex vectors: a pair ``w_j, w_j+1 = conj(w_j)``, ``Im w_j > 0``, is stored as
+    ``v_j +- i v_j+1``."""
+    out = np.empty((v.shape[0], idx.size), complex)
+    out.real = v[:, idx]
+    out.imag = 0.0
+    pos = w.imag[idx] > 0
+    out.imag[:, pos] = v[:, idx[pos] + 1]
+    return out
 
 
 def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
@@ -1385,7 +1488,7 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
     off-diagonal entries of X^T E X) are orthogonalised together with the inverse
     principal square root of their (complex symmetric) Gram block.
     """
-    G = X.T @ (E @ X)
+    G = X.T @ _real_times_complex(E, X)
     k = G.shape[0]
     d = np.sqrt(np.abs(np.diag(G)))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -1418,54 +1521,121 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
     return Xn, max_cluster
 
 
-def _real_pencil_modes(E2, F, Ur, Wr, sym: bool, w_max: float | None = None):
-    """Damped modes of the real first-order modal form ``E2 s' = F s + Wr^T f``, ``u = Ur s``.
+def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line: None):
+    """Damped modes of the real first-order modal form ``E2 s' = F s + Wr^T f``, in
+    modal state coordinates.
 
-    Real ``dgeev`` of ``E2^-1 F`` (overdamped eigenvalues come out exactly real,
+    Real ``dgeev`` of ``G = E2^-1 F`` (overdamped eigenvalues come out exactly real,
     complex ones in exact conjugate pairs); entries with ``Im >= 0`` kept (and
     ``|lambda| <= w_max`` if given), ordered by ``|lambda|``, normalised with the
     transpose ``y^T E2 x = 1`` (``y = x`` when symmetric, degenerate clusters
-    handled by :func:`_symmetric_normalise`); real eigenvalues stored with the
-    ``1/sqrt(2)`` of :class:`DampedModalSet`. Returns ``lam, U, W, health``.
+    handled by :func:`_symmetric_normalise`).
+
+    Non-symmetric: the left vectors come from the same ``dgeev`` call (a left vector
+    ``v`` of ``G``, ``v^H G = lambda v^H``, gives ``y = E2^-T conj(v)``), and only the
+    kept half is biorthonormalised (``g = conj(V)^T X``, an (m/2)^2 system), where the
+    inverse of the whole m x m complex eigenvector matrix costs about as much as
+    ``dgeev`` itself at the thesis size. Only the kept half of the eigenvectors is
+    made complex. Health: ``eigenvalue_condition_max``, the largest condition number
+    ``|v| |x| / |v^H x|`` of an eigenvalue of ``G``.
+
+    Parameters
+    ----------
+    E2 : (m, m) real, dense
+    F : (m, m) real, dense or sparse
+    sym : bool
+        ``E2`` and ``F`` symmetric (then ``y = x``).
+
+    Returns
+    -------
+    lam : (k,) complex, 1/s
+    X, Y : (m, k) complex
+        Right and left state vectors (``Y is X`` when symmetric), ``Y^T E2 X = I``.
+    fac : (k,) float
+        The ``1/sqrt(2)`` of a real eigenvalue's entry in :class:`DampedModalSet` (else 1).
+    health : dict
     """
     health = {}
+    t0 = time.perf_counter()
     lu = sla.lu_factor(E2, check_finite=False)
-    G = sla.lu_solve(lu, F, check_finite=False)
-    lam, X = sla.eig(G, check_finite=False)
+    G = sla.lu_solve(lu, F.toarray() if sp.issparse(F) else F, check_finite=False, overwrite_b=True)
+    geev, = sla.get_lapack_funcs(("geev",), (G,))
+    lwork = int(sla.lapack.dgeev_lwork(G.shape[0], compute_vl=int(not sym), compute_vr=1)[0]) if G.size else 1
+    wr, wi, vl, vr, info = geev(G, compute_vl=int(not sym), compute_vr=1, lwork=max(lwork, 1),
+                                overwrite_a=True)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev failed (info = {info}) on the damped state matrix of size {G.shape[0]}")
+    del G
+    say(f"  dgeev of size {E2.shape[0]} ({'right' if sym else 'right and left'} vectors): "
+        f"{time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
+    lam = wr + 1j * wi
     keep = lam.imag >= 0
     if w_max is not None:
         keep &= np.abs(lam) <= w_max
     n_pos, n_neg = int(np.count_nonzero(lam.imag > 0)), int(np.count_nonzero(lam.imag < 0))
     if n_pos != n_neg:  # cannot happen with dgeev on a real matrix
         warnings.warn(f"unpaired complex eigenvalues ({n_pos} vs {n_neg})", SpectrumWarning, stacklevel=3)
-    Z = np.linalg.inv(X)
-    health["cond_eigenvectors_1"] = float(np.linalg.norm(X, 1) * np.linalg.norm(Z, 1))
-    if health["cond_eigenvectors_1"] > 1e12:
-        warnings.warn(f"eigenvector matrix nearly singular (cond_1 = {health['cond_eigenvectors_1']:.3g}):"
-                      f" a (nearly) defective, critically damped pencil; results may be inaccurate",
-                      SpectrumWarning, stacklevel=3)
     idx = np.flatnonzero(keep)
     idx = idx[np.argsort(np.abs(lam[idx]), kind="stable")]
-    lam_k, Xk = lam[idx], X[:, idx]
+    lam_all_max = float(np.abs(lam).max(initial=0.0))
+    lam_k = lam[idx]
+    Xk = _complex_eigvecs(lam, vr, idx)
+    del vr
     if sym:
         Xk, max_cluster = _symmetric_normalise(Xk, E2)
         Yk = Xk
         health["max_degenerate_cluster"] = int(max_cluster)
+        E2X = _real_times_complex(E2, Xk)
+        # the left vector of G is conj(E2 x) here: |E2 x| |x| / |x^T E2 x|, = |E2 x| |x|
+        cond = np.linalg.norm(E2X, axis=0) * np.linalg.norm(Xk, axis=0)
     else:
-        Yk = sla.lu_solve(lu, Z.T, trans=1, check_finite=False)[:, idx]  # Y^T = X^-1 E2^-1
-    orth = Yk.T @ (E2 @ Xk) - np.eye(idx.size)
-    resid = F @ Xk - (E2 @ Xk) * lam_k
+        P = np.conj(_complex_eigvecs(lam, vl, idx))      # P = E2^T Y up to the normalisation
+        del vl
+        E2X = _real_times_complex(E2, Xk)
+        g = P.T @ Xk                                      # = Y^T E2 X
+        cond = (np.linalg.norm(P, axis=0) * np.linalg.norm(Xk, axis=0)
+                / np.maximum(np.abs(np.diag(g)), np.finfo(float).tiny))
+        if idx.size:
+            P = np.linalg.solve(g, P.T).T                 # now P^T X = I (degenerate clusters included)
+        del g
+        Yk = np.empty_like(P)
+        Yk.real = sla.lu_solve(lu, P.real, trans=1, check_finite=False)
+        Yk.imag = sla.lu_solve(lu, P.imag, trans=1, check_finite=False)
+        del P
+    del lu
+    health["eigenvalue_condition_max"] = float(cond.max()) if idx.size else 0.0
+    if health["eigenvalue_condition_max"] > 1e10:
+        warnings.warn(f"an eigenvalue is ill-conditioned (condition number {health['eigenvalue_condition_max']:.3g}):"
+                      f" a (nearly) defective, critically damped pencil; results may be inaccurate",
+                      SpectrumWarning, stacklevel=3)
+    orth = Yk.T @ E2X
+    orth[np.diag_indices_from(orth)] -= 1.0
     health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
-    health["eigen_residual_rel"] = (float(np.abs(resid).max() / (np.abs(F).max() * np.abs(Xk).max()))
+    del orth
+    resid = _real_times_complex(F, Xk)
+    resid -= E2X * lam_k
+    f_max_abs = float(abs(F).max()) if F.shape[0] else 0.0
+    health["eigen_residual_rel"] = (float(np.abs(resid).max() / (f_max_abs * np.abs(Xk).max()))
                                     if idx.size else 0.0)
+    del resid, E2X
     real = lam_k.imag == 0
-    fac = np.where(real, 1.0 / np.sqrt(2.0), 1.0)
-    U_new = (Ur @ Xk) * fac
-    W_new = None if sym else (Wr @ Yk) * fac
     lam_k = np.where(real, lam_k.real + 0j, lam_k)
-    if np.any(lam_k.real > 1e-12 * np.abs(lam).max(initial=0.0)):
+    if np.any(lam_k.real > 1e-12 * lam_all_max):
         warnings.warn("eigenvalue with positive real part (unstable) after adding dampers or coupling",
                       SpectrumWarning, stacklevel=3)
+    say(f"  normalisation and checks: {time.perf_counter() - t0:.1f} s (orthogonality error "
+        f"{health['orthogonality_error']:.2g}, eigenvalue condition <= {health['eigenvalue_condition_max']:.3g})")
+    return lam_k, Xk, Yk, np.where(real, 1.0 / np.sqrt(2.0), 1.0), health
+
+
+def _real_pencil_modes(E2, F, Ur, Wr, sym: bool, w_max: float | None = None):
+    """:func:`_pencil_modes` with the displacement shapes ``U_r X``, ``W_r Y`` (real
+    eigenvalues stored with the ``1/sqrt(2)`` of :class:`DampedModalSet`). Returns
+    ``lam, U, W, health``."""
+    lam_k, Xk, Yk, fac, health = _pencil_modes(E2, F, sym, w_max)
+    U_new = _real_times_complex(Ur, Xk) * fac
+    W_new = None if sym else _real_times_complex(Wr, Yk) * fac
     return lam_k, U_new, W_new, health
 
 
@@ -1568,7 +1738,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
                           jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
 
 
-def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
+def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=None) -> DampedModalSet:
     """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
 
     The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
@@ -1588,9 +1758,10 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
     not touch (``C u* = 0`` and ``C w* = 0``, e.g. by symmetry), including Jordan
     (rigid) modes, which are first rotated so that untouched combinations separate.
     Touched Jordan modes enter as 2x2 blocks (a damped rigid mode gets eigenvalues
-    0 and -c/m). Cost: a dense real eigenproblem of size m = 2 n_touched, O(m^3) time,
-    ~6 m^2 * 8 bytes; for large ground sets a secular-equation / Woodbury solver
-    for the rank-n_d update would be needed.
+    0 and -c/m). Cost: a dense real eigenproblem of size m = 2 n_touched
+    (:func:`_pencil_modes`), O(m^3) time and about 7 m^2 * 8 bytes; the real bases
+    ``U_r``, ``W_r`` are formed only on the damper rows and, in row blocks, on the
+    rows kept (``dofs``), never on all DOFs at once.
 
     Parameters
     ----------
@@ -1606,6 +1777,13 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
         themselves, :func:`railvib.mirror.rows_invariant`); each class is then solved
         alone: two problems of half the size cost a quarter of one. Not for sets with
         Jordan (rigid) modes.
+    dofs : array of int, optional
+        The DOFs the result keeps (sorted, unique; renumbered as in
+        :meth:`railvib.modalset.ModalSet.select_dofs`, groups keep their members among
+        them). Default: all. A large set's result then need not hold the rows that
+        only carried the dampers (e.g. the ground's bottom and far side).
+    progress : callable(str), optional
+        Receives one line per step of each class (state size, seconds).
 
     Returns
     -------
@@ -1619,30 +1797,86 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         bad = c[~np.isfinite(c) | (c < 0)]
         raise ValueError(f"c (damper coefficients, N s/m) must be finite and >= 0; got {bad[:5].tolist()}")
+    rows = np.arange(dms.ndof) if dofs is None else _dofs_arg(dofs, dms.ndof)
     if classes is not None:
         labels = _check_classes(classes, dms.n_modes, "classes")
         if dms.n_jordan:
             raise ValueError(f"classes: a damped set with Jordan (rigid) modes cannot be split by class; got "
                              f"n_jordan = {dms.n_jordan} (pass classes=None)")
-        return _dampers_by_class(dms, C, c, labels)
+        groups = [np.flatnonzero(labels == lab) for lab in np.unique(labels)]
+    else:
+        groups = [np.arange(dms.n_modes)]
+    ref = _DamperRows(dms, C, c)
+    say = progress or (lambda line: None)
+    parts = []
+    for k, cols in enumerate(groups):
+        if len(groups) > 1:
+            say(f"class {k + 1} of {len(groups)}: {cols.size} modes")
+        parts.append(_dampers_part(dms, ref, cols, rows, jordan=classes is None, say=say))
+    health = parts[0]["health"] if classes is None else _merge_class_health(
+        {int(lab): p["health"] for lab, p in zip(np.unique(labels), parts)})
+    return _assemble_dampers(dms, parts, rows, C, c, health, n_classes=None if classes is None else len(parts))
+
+
+def _dofs_arg(dofs, ndof: int) -> np.ndarray:
+    idx = np.asarray(dofs)
+    if idx.ndim != 1 or not np.issubdtype(idx.dtype, np.integer) or (
+            idx.size and (idx.min() < 0 or idx.max() >= ndof or np.any(np.diff(idx) <= 0))):
+        shown = idx.reshape(-1)[:6].tolist() if idx.size else []
+        raise ValueError(f"dofs must be sorted, unique DOF numbers in [0, {ndof}); got {shown}"
+                         f"{' ...' if idx.size > 6 else ''} (shape {idx.shape}, dtype {idx.dtype})")
+    return idx.astype(np.int64)
+
+
+def _abs_max(X: np.ndarray, chunk: int = 2048) -> float:
+    """``max |X|`` in row blocks (no temporary of the size of X)."""
+    out = 0.0
+    for r in range(0, X.shape[0], chunk):
+        if X[r:r + chunk].size:
+            out = max(out, float(np.abs(X[r:r + chunk]).max()))
+    return out
+
+
+class _DamperRows:
+    """The dampers restricted to the DOFs they touch: ``sqrt(c) C`` on those columns, and
+    the "untouched" tolerances (zero to round-off relative to the largest possible
+    participation; separate scales: entry shapes in m sqrt(s/kg), Jordan shapes in
+    m/sqrt(kg))."""
+
+    def __init__(self, dms: DampedModalSet, C, c: np.ndarray):
+        Cs = sp.csr_array(C) if not sp.issparse(C) else C
+        self.dof = np.unique(Cs.indices[Cs.data != 0]).astype(np.int64)
+        self.C_sub = sp.csr_array(Cs[:, self.dof]) if self.dof.size else sp.csr_array((C.shape[0], 0))
+        self.sq = np.sqrt(c)[:, None]
+        self.C = C
+        sqc = np.sqrt(c.max()) if c.size else 0.0
+        cnorm = float(abs(Cs).sum(axis=1).max()) if C.shape[0] else 0.0
+        tiny = np.finfo(float).tiny
+        self.tol_touch = max(1e-12 * sqc * cnorm * _abs_max(dms.shapes), tiny)
+        self.tol_jordan = max(1e-12 * sqc * cnorm * (np.abs(dms.jordan_shapes).max() if dms.n_jordan else 0.0),
+                              tiny)
+
+    def apply(self, X: np.ndarray, cols) -> np.ndarray:
+        """``sqrt(c) C X[:, cols]`` (n_d, len(cols)), reading only the damped rows of X."""
+        return self.sq * _matmul(self.C_sub, X[np.ix_(self.dof, cols)])
+
+
+def _dampers_part(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, rows: np.ndarray, jordan: bool,
+                  say=lambda line: None) -> dict:
+    """The dampers on the entries ``cols`` of ``dms`` (and its Jordan modes if ``jordan``):
+    new eigenvalues and shapes on ``rows``, the untouched entries, the Jordan split."""
     sym = dms.is_symmetric
-    sq = np.sqrt(c)[:, None]
-    # -------- which entries / Jordan combinations are touched by the dampers
-    Bu = sq * _matmul(C, dms.shapes)
-    Bw = Bu if sym else sq * _matmul(C, dms.left_shapes)
-    # "untouched" means zero to round-off relative to the largest possible participation
-    # (separate scales: entry shapes are in m sqrt(s/kg), Jordan shapes in m/sqrt(kg))
-    sqc = np.sqrt(c.max()) if c.size else 0.0
-    cnorm = float(abs(C).sum(axis=1).max()) if C.shape[0] else 0.0
-    tiny = np.finfo(float).tiny
-    tol_touch = max(1e-12 * sqc * cnorm * (np.abs(dms.shapes).max() if dms.n_modes else 0.0), tiny)
-    tol_jordan = max(1e-12 * sqc * cnorm * (np.abs(dms.jordan_shapes).max() if dms.n_jordan else 0.0), tiny)
-    touched = (np.abs(Bu).max(axis=0, initial=0.0) > tol_touch) | (np.abs(Bw).max(axis=0, initial=0.0) > tol_touch)
-    entries_t, entries_p = np.flatnonzero(touched), np.flatnonzero(~touched)
+    sq, C = ref.sq, ref.C
+    Bu = ref.apply(dms.shapes, cols)
+    Bw = Bu if sym else ref.apply(dms.left_shapes, cols)
+    touched = (np.abs(Bu).max(axis=0, initial=0.0) > ref.tol_touch) | (np.abs(Bw).max(axis=0, initial=0.0)
+                                                                         > ref.tol_touch)
+    entries_t, entries_p = cols[touched], cols[~touched]
+    Bu, Bw = Bu[:, touched], (None if sym else Bw[:, touched])
 
     jU_t, jW_t, js_t = [], [], []
     jU_p, jW_p, js_p = [], [], []
-    for sg in np.unique(dms.jordan_sigma):
+    for sg in (np.unique(dms.jordan_sigma) if jordan else []):
         idx = np.flatnonzero(dms.jordan_sigma == sg)
         PhiJ, PsiJ = dms.jordan_shapes[:, idx], dms.jordan_left[:, idx]
         B = sq * _matmul(C, PhiJ)
@@ -1654,72 +1888,107 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None) -> DampedModalSet:
                 vh = sla.qr(vh.T, mode="full")[0].T if vh.shape[0] else np.eye(idx.size)
         else:
             s, vh = np.zeros(0), np.eye(idx.size)
-        nt = int(np.count_nonzero(s > tol_jordan))
+        nt = int(np.count_nonzero(s > ref.tol_jordan))
         V = vh.T  # orthogonal: right rotated by V, left by V^-T = V
-        for store_U, store_W, store_s, cols in ((jU_t, jW_t, js_t, V[:, :nt]), (jU_p, jW_p, js_p, V[:, nt:])):
-            if cols.shape[1]:
-                store_U.append(PhiJ @ cols)
-                store_W.append(PsiJ @ cols)
-                store_s.append(np.full(cols.shape[1], sg))
+        for store_U, store_W, store_s, vcols in ((jU_t, jW_t, js_t, V[:, :nt]), (jU_p, jW_p, js_p, V[:, nt:])):
+            if vcols.shape[1]:
+                store_U.append(PhiJ @ vcols)
+                store_W.append(PsiJ @ vcols)
+                store_s.append(np.full(vcols.shape[1], sg))
 
     def _cat(lst, n=dms.ndof):
         return np.hstack(lst) if lst else np.zeros((n, 0))
 
     JU_t, JW_t = _cat(jU_t), _cat(jW_t)
     Js_t = np.concatenate(js_t) if js_t else np.zeros(0)
-    Ur, Wr, E, F = _real_state_basis(dms, entries_t, JU_t, JW_t, Js_t)
-    m = E.shape[0]
-    health = {"n_dampers": int(c.size), "modes_in": int(dms.n_modes), "jordan_in": int(dms.n_jordan),
+    lay = _StateLayout(dms, entries_t, Js_t)
+    m = lay.m
+    health = {"n_dampers": int(sq.size), "modes_in": int(cols.size), "jordan_in": int(dms.n_jordan if jordan else 0),
               "entries_passed_through": int(entries_p.size), "state_size": int(m)}
     if m:
-        Bur = sq * _matmul(C, Ur)
-        Bwr = Bur if sym else sq * _matmul(C, Wr)
-        E2 = E + Bwr.T @ Bur
-        lam_k, U_new, W_new, h_pencil = _real_pencil_modes(E2, F, Ur, Wr, sym)
+        t0 = time.perf_counter()
+        Bur = lay.real(Bu, sq * _matmul(C, JU_t) if Js_t.size else None, "u")
+        Bwr = Bur if sym else lay.real(Bw, sq * _matmul(C, JW_t) if Js_t.size else None, "w")
+        del Bu, Bw
+        E2 = Bwr.T @ Bur
+        del Bur, Bwr
+        Ec = lay.E.tocoo()
+        E2[Ec.row, Ec.col] += Ec.data
+        say(f"  state matrix of size {m} ({entries_t.size} touched entries, {entries_p.size} passed through): "
+            f"{time.perf_counter() - t0:.1f} s")
+        lam_k, Xk, Yk, fac, h_pencil = _pencil_modes(E2, lay.F, sym, say=say)
+        del E2
         health.update(h_pencil)
+        t0 = time.perf_counter()
+        U_new = _shapes_on_rows(dms.shapes, JU_t, rows, entries_t, lay, Xk, "u") * fac
+        W_new = None if sym else _shapes_on_rows(dms.left_shapes, JW_t, rows, entries_t, lay, Yk, "w") * fac
+        say(f"  shapes on {rows.size} DOFs: {time.perf_counter() - t0:.1f} s")
     else:
         lam_k = np.zeros(0, complex)
-        U_new = np.zeros((dms.ndof, 0), complex)
-        W_new = None if sym else np.zeros((dms.ndof, 0), complex)
-        real = np.zeros(0, bool)
+        U_new = np.zeros((rows.size, 0), complex)
+        W_new = None if sym else np.zeros((rows.size, 0), complex)
         health["orthogonality_error"] = 0.0
-    # -------- assemble: new entries, passed-through entries, passed-through Jordan modes
-    lam_out = np.concatenate([lam_k, dms.eigenvalues[entries_p]])
-    U_out = np.hstack([U_new, dms.shapes[:, entries_p]])
-    W_out = None if sym else np.hstack([W_new, dms.left_shapes[:, entries_p]])
-    order = np.argsort(np.abs(lam_out), kind="stable")
     JU_p, JW_p = _cat(jU_p), _cat(jW_p)
     Js_p = np.concatenate(js_p) if js_p else np.zeros(0)
-    health.update(modes_kept=int(lam_out.size), n_real_eigenvalues=int(np.count_nonzero(lam_out.imag == 0)),
-                  n_jordan=int(Js_p.size), n_jordan_touched=int(Js_t.size))
+    health.update(n_jordan=int(Js_p.size), n_jordan_touched=int(Js_t.size),
+                  modes_kept=int(lam_k.size + entries_p.size))
+    return {"lam": lam_k, "U": U_new, "W": W_new, "passed": entries_p, "JU": JU_p, "JW": JW_p, "Js": Js_p,
+            "health": health}
+
+
+def _shapes_on_rows(S: np.ndarray, SJ: np.ndarray, rows: np.ndarray, entries: np.ndarray, lay: _StateLayout,
+                    X: np.ndarray, side: str, chunk: int = 2048) -> np.ndarray:
+    """``U_r X`` on the DOFs ``rows`` (``U_r`` the real basis of ``lay`` from the entry
+    shapes ``S`` and Jordan shapes ``SJ``), formed in row blocks."""
+    out = np.empty((rows.size, X.shape[1]), complex)
+    for r in range(0, rows.size, chunk):
+        rc = rows[r:r + chunk]
+        out[r:r + chunk] = _real_times_complex(lay.real(S[np.ix_(rc, entries)], SJ[rc] if SJ.shape[1] else None,
+                                                        side), X)
+    return out
+
+
+def _assemble_dampers(dms: DampedModalSet, parts: list, rows: np.ndarray, C, c, health: dict,
+                      n_classes: int | None) -> DampedModalSet:
+    """The parts' new and passed-through entries, ordered by ``|lambda|``, placed in one
+    allocation per basis (each part's arrays freed once placed)."""
+    sym = dms.is_symmetric
+    lam = np.concatenate([np.concatenate([p["lam"], dms.eigenvalues[p["passed"]]]) for p in parts])
+    order = np.argsort(np.abs(lam), kind="stable")
+    pos = np.empty(lam.size, np.int64)
+    pos[order] = np.arange(lam.size)
+    U_out = np.empty((rows.size, lam.size), complex)
+    W_out = None if sym else np.empty((rows.size, lam.size), complex)
+    at = 0
+    for p in parts:
+        k, kp = p["lam"].size, p["passed"].size
+        U_out[:, pos[at:at + k]] = p["U"]
+        if not sym:
+            W_out[:, pos[at:at + k]] = p["W"]
+        p["U"] = p["W"] = None
+        if kp:
+            U_out[:, pos[at + k:at + k + kp]] = dms.shapes[np.ix_(rows, p["passed"])]
+            if not sym:
+                W_out[:, pos[at + k:at + k + kp]] = dms.left_shapes[np.ix_(rows, p["passed"])]
+        at += k + kp
+    JU_p = np.hstack([p["JU"] for p in parts])[rows]
+    JW_p = np.hstack([p["JW"] for p in parts])[rows]
+    Js_p = np.concatenate([p["Js"] for p in parts])
+    health = dict(health, modes_kept=int(lam.size), n_real_eigenvalues=int(np.count_nonzero(lam.imag == 0)))
+    if rows.size != dms.ndof:
+        health["dofs_kept"] = int(rows.size)
     attrs = {k: v for k, v in dms.attrs.items() if k not in ("provenance", "health")}
     attrs["provenance"] = {"operation": "add_dampers", "n_dampers": int(c.size),
                            "c_sum_N_s_m": float(c.sum()), "c_min_N_s_m": float(c.min()) if c.size else None,
                            "c_max_N_s_m": float(c.max()) if c.size else None,
                            "dampers_fingerprint": _fingerprint(C, c),
                            "input": dms.attrs.get("provenance", {})}
+    if n_classes is not None:
+        attrs["provenance"]["classes"] = n_classes
     attrs["health"] = health
-    return dms.replace(eigenvalues=lam_out[order], shapes=U_out[:, order],
-                       left_shapes=None if sym else W_out[:, order],
+    fields = dict(coords=dms.coords, component=dms.component, mass_kg=dms.mass_kg, groups=dms.groups)
+    if rows.size != dms.ndof:
+        fields = subset_dof_fields(fields, rows, dms.ndof)
+    return dms.replace(eigenvalues=lam[order], shapes=U_out, left_shapes=W_out,
                        jordan_shapes=JU_p, jordan_left_shapes=None if sym else JW_p, jordan_sigma=Js_p,
-                       attrs=attrs)
-
-
-def _dampers_by_class(dms: DampedModalSet, C, c: np.ndarray, labels: np.ndarray) -> DampedModalSet:
-    """:func:`add_dampers` per symmetry class, merged (ordered by ``|lambda|``)."""
-    parts, per_class = [], {}
-    for lab in np.unique(labels):
-        idx = np.flatnonzero(labels == lab)
-        sub = dms.replace(eigenvalues=dms.eigenvalues[idx], shapes=dms.shapes[:, idx],
-                          left_shapes=None if dms.is_symmetric else dms.left_shapes[:, idx])
-        res = add_dampers(sub, C, c)
-        parts.append(res)
-        per_class[int(lab)] = res.attrs["health"]
-    lam = np.concatenate([p.eigenvalues for p in parts])
-    order = np.argsort(np.abs(lam), kind="stable")
-    shapes = np.hstack([p.shapes for p in parts])[:, order]
-    left = None if dms.is_symmetric else np.hstack([p.left_shapes for p in parts])[:, order]
-    attrs = dict(parts[0].attrs)
-    attrs["provenance"] = dict(attrs["provenance"], classes=len(parts))
-    attrs["health"] = _merge_class_health(per_class)
-    return parts[0].replace(eigenvalues=lam[order], shapes=shapes, left_shapes=left, attrs=attrs)
+                       attrs=attrs, **fields)

@@ -237,6 +237,45 @@ def test_add_dampers_degenerate_eigenvalues():
     assert _receptance_error(res, M, C, K) < TOL
 
 
+def test_add_dampers_degenerate_eigenvalues_nonsymmetric():
+    """The non-symmetric counterpart: dgeev's left and right vectors of a double eigenvalue
+    are not biorthogonal, so the kept half is biorthonormalised as a whole (y^T (E + D) x = I)."""
+    K1, M1 = _chain(n=5, nonsym=True)
+    Z = np.zeros_like(K1)
+    K, M = np.block([[K1, Z], [Z, K1]]), np.block([[M1, Z], [Z, M1]])
+    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    assert not dms.is_symmetric
+    Cd = np.zeros((2, 10))
+    Cd[0, 0], Cd[1, 5] = 1.0, 1.0
+    res = modal.add_dampers(dms, Cd, [30.0, 30.0])
+    lam = np.sort_complex(res.eigenvalues)
+    assert np.abs(lam[::2] - lam[1::2]).max() < 1e-8 * np.abs(lam).max()     # every eigenvalue double
+    C = 0.1 * M + 0.002 * K + 30.0 * Cd.T @ Cd
+    h = res.attrs["health"]
+    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"])
+    assert h["orthogonality_error"] < 1e-10 and 1.0 <= h["eigenvalue_condition_max"] < 1e8
+    assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL
+    assert _receptance_error(res, M, C, K) < TOL
+
+
+def test_add_dampers_on_some_dofs_equals_the_full_result_there():
+    """dofs=: the new shapes formed on the kept rows only (in row blocks) equal the full
+    result's rows, Jordan modes and passed-through entries included."""
+    K, M, X, comp, _ = A.lattice(1, 1, 2, seed=2)
+    dms = modal.damp(A.modal_set(K, M, X, comp), beta=1e-4)
+    Cd = np.zeros((2, dms.ndof))
+    Cd[0, 2], Cd[1, 7] = 1.0, 1.0
+    full = modal.add_dampers(dms, Cd, [3e3, 1e3])
+    rows = np.arange(1, dms.ndof, 3)
+    part = modal.add_dampers(dms, Cd, [3e3, 1e3], dofs=rows)
+    assert part.ndof == rows.size and part.attrs["health"]["dofs_kept"] == rows.size
+    assert np.array_equal(part.eigenvalues, full.eigenvalues) and part.n_jordan == full.n_jordan
+    assert np.abs(part.shapes - full.shapes[rows]).max() <= 1e-14 * np.abs(full.shapes).max()
+    assert np.abs(part.jordan_shapes - full.jordan_shapes[rows]).max() <= 1e-14
+    with pytest.raises(ValueError, match=r"dofs must be sorted, unique DOF numbers in \[0, 36\); got \[3, 1\]"):
+        modal.add_dampers(dms, Cd, [3e3, 1e3], dofs=[3, 1])
+
+
 def test_add_dampers_nonsymmetric_with_rigid_mode():
     K, M = _chain(ground=None, nonsym=True)
     ms = A.modal_set(K, M)
