@@ -138,6 +138,14 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     dofs = [0, split.ndof // 3, split.ndof - 1]
     ha, hb = irf.impulse_response(a, dofs, dofs, t), irf.impulse_response(b, dofs, dofs, t)
     assert np.abs(ha - hb).max() < 1e-8 * np.abs(hb).max()
+    # the result on the surface only (rows formed in blocks) equals the full result's rows
+    top = dms.group("face_z0")
+    top = top[np.abs(dms.coords[top, 2]) < 1e-9]
+    s = modal.add_dampers(dms, C, c, classes=classes, dofs=top)
+    assert s.ndof == top.size and np.array_equal(s.eigenvalues, a.eigenvalues)
+    assert np.abs(s.shapes - a.shapes[top]).max() <= 1e-13 * np.abs(a.shapes).max()
+    assert np.abs(s.left_shapes - a.left_shapes[top]).max() <= 1e-13 * np.abs(a.left_shapes).max()
+    assert np.array_equal(s.coords, a.coords[top]) and s.group("face_z0").size == top.size
 
 
 def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):
