@@ -460,7 +460,8 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
                                       constraint_spacing_m=cs, shift_hz=shift_hz,
                                       loads="face-operator rows at the lattice points of each face"))
     say(f"done: {n_band} band + {n_enr} enrichment modes (lowest enrichment "
-        f"{health['enrichment_min_freq_hz'] or 0:.1f} Hz), enrichment {t_enr:.1f} s, total {seconds:.1f} s")
+        f"{health['enrichment_min_freq_hz'] or 0:.1f} Hz), band {t_band:.1f} s and enrichment {t_enr:.1f} s "
+        f"summed over the classes, {seconds:.1f} s wall")
     attrs = dict(provenance=provenance, health=health,
                  enrichment=dict(mode_index=np.flatnonzero(enr_mask).tolist()))
     return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,

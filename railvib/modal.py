@@ -418,11 +418,15 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
                                  progress=(lambda line: say(f"  band solver: {line}")) if say else None)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
     # (R_r, R_l have orthonormal rows) and restore left^T right = I
+    t0 = time.perf_counter()
     right = _project_rows_out(band.right, R_r)
     if symmetric:    # the symmetric caller uses the right basis only (a Rayleigh-Ritz step follows)
         left, err = right, band.health["biorth_error"]
     else:
         left, err = eigen._biorthonormalise(right, _project_rows_out(band.left, R_l))
+    if say:
+        say(f"  band: {band.eigenvalues.size} modes projected onto the constraints"
+            f"{'' if symmetric else ' and bi-orthonormalised'}, {time.perf_counter() - t0:.1f} s")
     band = eigen.BandModes(band.eigenvalues, right, left, dict(band.health, biorth_error=err), imag=band.imag)
     h = band.health
     health = {"band_solver": f"bordered shift-invert Arnoldi ({BAND_KRYLOV}), sliced", "band_solver_k": k_max,
@@ -508,7 +512,12 @@ def _constrained_modes(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs: str =
         health.update(h_band)
         s_r_full = s_r
         if S_l is not None:
-            return _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, health)
+            t0 = time.perf_counter()
+            out = _sliced_nonsymmetric(band, omega2, S_r, s_r_full, w2_max, complex_pairs, health)
+            if progress:
+                progress(f"  health figures (orthogonality, modal stiffness, constraint residual): "
+                         f"{time.perf_counter() - t0:.1f} s")
+            return out
         # symmetric: a Rayleigh-Ritz step on the (orthonormalised) band basis below
         Tr = np.linalg.qr(band.right)[0]
     else:
