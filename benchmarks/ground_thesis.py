@@ -4,8 +4,10 @@ Runs the workflow's own rules (``config/thesis.yaml``, the reference ground of
 Table 7-3) one stage at a time, in the chain's order: the two layer eigen-analyses
 (3 m and 4 m bases, enriched), the three scalings, fixing, damping, the absorbing
 boundary, and the coupled free ground. For each stage it records the wall time and
-the peak resident memory of the Snakemake process tree (sampled every second), next
-to the thesis' Table 5-1 (layer 3 eigen 1.9 h, ground coupling 2.8 h, fixing 1.1 h).
+the peak memory of the Snakemake process tree, sampled every second: the summed
+resident sets (``peak_rss_gb``, which counts pages that forked workers share once per
+process) and the summed proportional sets (``peak_pss_gb``, each shared page counted
+once); next to the thesis' Table 5-1 (layer 3 eigen 1.9 h, ground coupling 2.8 h, fixing 1.1 h).
 ``--until`` stops after a stage; stages already done are skipped by Snakemake (and
 recorded as such). Target (issue 3): the whole reference ground in at most 1.5 h and
 20 GB on 2 cores.
@@ -38,37 +40,57 @@ RULES = {"layers": "layer_eigen", "scale": "scale_layer", "fix": "fix_ground", "
 STAGE_CORES = {"scale": 1}
 
 
-def _tree_rss_bytes(pid: int) -> int:
-    total, todo = 0, [pid]
+def _tree_pids(pid: int) -> list[int]:
+    pids, todo = [], [pid]
     while todo:
         p = todo.pop()
+        pids.append(p)
         try:
-            with open(f"/proc/{p}/status") as fh:
-                total += next((int(line.split()[1]) * 1024 for line in fh if line.startswith("VmRSS:")), 0)
             for task in os.listdir(f"/proc/{p}/task"):
                 with open(f"/proc/{p}/task/{task}/children") as fh:
                     todo += [int(c) for c in fh.read().split()]
         except (FileNotFoundError, ProcessLookupError):
             continue
-    return total
+    return pids
 
 
-def _run_sampled(cmd: list[str]) -> tuple[int, float, float]:
-    """Run ``cmd``; return (exit code, wall s, peak RSS of its process tree in GB)."""
+def _status_kb(path: str, key: str) -> int:
+    try:
+        with open(path) as fh:
+            return next((int(line.split()[1]) for line in fh if line.startswith(key)), 0)
+    except (FileNotFoundError, ProcessLookupError):
+        return 0
+
+
+def _tree_memory_bytes(pid: int) -> tuple[int, int]:
+    """(summed RSS, summed PSS) of ``pid``'s process tree in bytes. The RSS sum counts
+    the pages that forked workers share with their parent once per process (an upper
+    bound); PSS divides each shared page among its sharers, so its sum is the tree's
+    share of physical memory."""
+    pids = _tree_pids(pid)
+    rss = sum(_status_kb(f"/proc/{p}/status", "VmRSS:") for p in pids)
+    pss = sum(_status_kb(f"/proc/{p}/smaps_rollup", "Pss:") for p in pids)
+    return rss * 1024, pss * 1024
+
+
+def _run_sampled(cmd: list[str]) -> tuple[int, float, float, float]:
+    """Run ``cmd``; return (exit code, wall s, peak summed RSS and peak summed PSS of its
+    process tree in GB), sampled every second."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=REPO)
-    peak = [0]
+    peak = [0, 0]
 
     def sample():
         while proc.poll() is None:
-            peak[0] = max(peak[0], _tree_rss_bytes(proc.pid))
+            rss, pss = _tree_memory_bytes(proc.pid)
+            peak[0], peak[1] = max(peak[0], rss), max(peak[1], pss)
             time.sleep(1.0)
 
     th = threading.Thread(target=sample, daemon=True)
     th.start()
     code = proc.wait()
     th.join()
-    return code, time.perf_counter() - t0, peak[0] / 1e9
+    return code, time.perf_counter() - t0, peak[0] / 1e9, peak[1] / 1e9
 
 
 def _targets(rule: str) -> list[str]:
@@ -95,9 +117,10 @@ def main() -> None:
         if args.rerun_triggers:
             cmd += ["--rerun-triggers", args.rerun_triggers]
         print(f"== {stage}: {' '.join(cmd)}", flush=True)
-        code, wall, peak = _run_sampled(cmd)
+        code, wall, peak_rss, peak_pss = _run_sampled(cmd)
         append_record(dict(benchmark="ground_thesis", stage=stage, rule=RULES[stage], targets=targets,
-                           exit_code=code, wall_s=round(wall, 1), peak_rss_gb=round(peak, 2),
+                           exit_code=code, wall_s=round(wall, 1), peak_rss_gb=round(peak_rss, 2),
+                           peak_pss_gb=round(peak_pss, 2),
                            machine="2 cores, 24 GiB", date=time.strftime("%Y-%m-%d")), indent=None)
         if code:
             raise SystemExit(f"stage {stage} failed (exit {code}); see logs/{RULES[stage]}/")
