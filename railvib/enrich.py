@@ -164,6 +164,35 @@ def _column_basis(z: np.ndarray, w: np.ndarray | None, rtol: float, rank: int | 
     return u[:, :r] / sw[:, None], s / s[0]
 
 
+def _load_basis(q, f_full) -> np.ndarray:
+    """Orthonormal basis (n_c, r0) of the class loads ``q^T f_full``.
+
+    The loads are point loads, so their class images are non-zero on few class
+    coordinates (one per mirror orbit of a load point): the column space lies in the
+    span of those unit vectors, and the SVD of :func:`_column_basis` is taken on those
+    rows only (the same singular values and, embedded, the same left vectors; zero
+    rows add nothing). Measured on a thesis layer-3 class (8,892 class DOFs, 4,180
+    loads, 517 independent): 60.5 s for the SVD of the whole 8,892 x 4,180 block on
+    one thread, against the 78 s of the whole class enrichment
+    (``/tmp/probe/enr.py``, 2026-12-18).
+    """
+    g = q.T @ f_full
+    if sp.issparse(g):
+        g = sp.csr_matrix(g)
+        rows = np.flatnonzero(np.diff(g.indptr))
+        sub = g[rows].toarray()
+    else:
+        g = np.asarray(g)
+        rows = np.flatnonzero(np.any(g != 0, axis=1))
+        sub = g[rows]
+    if rows.size == 0:
+        return np.zeros((g.shape[0], 0))
+    basis_rows, _ = _column_basis(sub, None, RANK_RTOL)
+    basis = np.zeros((g.shape[0], basis_rows.shape[1]))
+    basis[rows] = basis_rows
+    return basis
+
+
 def _real_vectors(vecs: np.ndarray) -> np.ndarray:
     """Rotate each (complex) eigenvector of a real eigenvalue to a real vector."""
     v = np.array(vecs, dtype=complex, copy=True)
@@ -243,8 +272,7 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
     (n_c, k) (``y^T diag(mc) x = I``) and health figures.
     """
     t0 = time.perf_counter()
-    g = np.asarray((q.T @ f_full).todense()) if sp.issparse(f_full) else q.T @ f_full
-    basis, _ = _column_basis(g, None, RANK_RTOL)          # independent class loads (n_c, r0)
+    basis = _load_basis(q, f_full)                        # independent class loads (n_c, r0)
     h = dict(loads_projected=int(basis.shape[1]))
     if basis.shape[1] == 0:
         return dict(lam=np.zeros(0), x=np.zeros((q.shape[1], 0)), y=np.zeros((q.shape[1], 0)),
