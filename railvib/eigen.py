@@ -32,6 +32,7 @@ the largest imaginary part met (relative), and the bi-orthogonality error.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import threading
@@ -72,10 +73,17 @@ class BandModes:
     imag: np.ndarray | None = None
 
 
-def _biorthonormalise(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """Rescale the left vectors so that y^T x = I; handles degenerate eigenvalues."""
+def _biorthonormalise(x: np.ndarray, y: np.ndarray, measure: bool = True) -> tuple[np.ndarray, float | None]:
+    """Rescale the left vectors so that y^T x = I; handles degenerate eigenvalues.
+
+    Returns the new left vectors and ``max |y^T x - I|`` measured on them, or None with
+    ``measure=False`` (for a caller that measures it on its final vectors: at thesis
+    size each k x k Gram matrix of n-vectors costs about 20 s).
+    """
     g = y.T @ x
     y_new = np.linalg.solve(g, y.T).T  # y_new^T x = g^-1 g = I
+    if not measure:
+        return y_new, None
     err = float(np.abs(y_new.T @ x - np.eye(x.shape[1])).max()) if x.shape[1] else 0.0
     return y_new, err
 
@@ -224,7 +232,124 @@ def _krylov_block(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
         next_check = c + max(block, int(min(0.2 * c, 1.05 * (k - prefix) / max(rate, 0.25)) // block * block))
 
 
-KRYLOV = {"arpack": _krylov_arpack, "block": _krylov_block}
+def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10, max_restarts: int = 200):
+    """Shift-invert Krylov-Schur (Stewart 2001): the k eigenpairs nearest ``sigma``.
+
+    The same problem and basis size as :func:`_krylov_arpack` (``ncv = 1.5 k + 20``
+    Arnoldi vectors, the same deterministic start vector, Ritz pairs accepted when
+    their residual ``|b^T s| <= tol |theta|``), written with numpy so that every
+    heavy step is a BLAS call that releases the GIL: classical Gram-Schmidt with a
+    second pass when the first loses more than 30 % of the norm (DGKS, as ARPACK),
+    and a restart that keeps the ``k + (ncv - k) / 4`` wanted Schur vectors by one
+    matrix product (BLAS 3) after an ordered real Schur form of the small matrix.
+    Slices solved at once (:func:`_solve_round`) then run their Krylov work in
+    parallel, where scipy's ARPACK holds the GIL: measured on the synthetic problem
+    of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k =
+    200), one BLAS thread: CPU time / wall time 1.03 with ARPACK.
+
+    Raises RuntimeError if the k wanted pairs have not converged after
+    ``max_restarts`` restarts (:func:`_run_krylov` then falls back to ARPACK).
+    """
+    m = int(min(n - 1, max(int(1.5 * k) + 20, k + 2)))
+    if k >= m:
+        raise ValueError(f"Krylov-Schur: k = {k} eigenpairs need more than the {n} unknowns allow")
+    keep = int(min(m - 1, k + (m - k) // 4))
+    V = np.zeros((n, m + 1), order="F")
+    H = np.zeros((m + 1, m))
+    v = solve(np.ones(n) + np.linspace(0.0, 1.0, n), trans)
+    V[:, 0] = v / np.linalg.norm(v)
+    rng = None
+    j0 = 0
+    # convergence is also checked inside a cycle, every check_every steps once the basis
+    # holds k + (m - k) / 2 vectors: a run then stops within a few solves of converging
+    # (the batched rounds last as long as their slowest run)
+    check_every, first_check = max(8, (m - k) // 6), k + (m - k) // 2
+    ritz: dict = {}
+
+    def _ritz_check(jj):
+        """The wanted pairs from the basis of jj vectors if they have converged (else None;
+        the Ritz values are kept in ``ritz`` for the restart)."""
+        theta, S = sla.eig(H[:jj, :jj], check_finite=False)
+        order = np.argsort(-np.abs(theta), kind="stable")
+        ritz.update(theta=theta, order=order)
+        res = np.abs(H[jj, :jj] @ S)
+        kk = k
+        if kk < jj and theta[order[kk - 1]].imag != 0 and abs(theta[order[kk]] - np.conj(theta[order[kk - 1]])) \
+                <= 1e-12 * abs(theta[order[0]]):
+            kk += 1                       # the k-th is one of a conjugate pair: return both
+        want = order[:kk]
+        if not np.all(res[want] <= tol * np.abs(theta[want])):
+            return None
+        x = np.empty((n, kk), complex)
+        x.real = V[:, :jj] @ S[:, want].real
+        x.imag = V[:, :jj] @ S[:, want].imag
+        x /= np.linalg.norm(x, axis=0)
+        return sigma + 1.0 / theta[want], x
+
+    for restart in range(max_restarts + 1):
+        for j in range(j0, m):
+            w = solve(V[:, j], trans)
+            Vj = V[:, :j + 1]
+            norm0 = np.linalg.norm(w)
+            h = Vj.T @ w
+            w -= Vj @ h
+            nrm = np.linalg.norm(w)
+            if nrm < 0.717 * norm0:        # DGKS: one more pass
+                h2 = Vj.T @ w
+                w -= Vj @ h2
+                h += h2
+                nrm = np.linalg.norm(w)
+            H[:j + 1, j] = h
+            if nrm <= 1e-14 * max(norm0, 1e-300):   # invariant subspace: continue with a fresh direction
+                rng = rng or np.random.default_rng(j)
+                w = rng.standard_normal(n)
+                for _ in range(2):
+                    w -= Vj @ (Vj.T @ w)
+                H[j + 1, j] = 0.0
+                V[:, j + 1] = w / np.linalg.norm(w)
+            else:
+                H[j + 1, j] = nrm
+                V[:, j + 1] = w / nrm
+            jj = j + 1
+            if jj < m and jj >= first_check and (jj - j0) % check_every == 0:
+                done = _ritz_check(jj)
+                if done is not None:
+                    return done
+        done = _ritz_check(m)
+        if done is not None:
+            return done
+        if restart == max_restarts:
+            break
+        Hm = H[:m, :m]
+        b = H[m, :m].copy()
+        theta, order = ritz["theta"], ritz["order"]
+        mags = np.abs(theta[order])
+        p = keep
+        p_max = m - max(2, (m - k) // 8)      # every restart adds at least (m - k) / 8 vectors
+        for _attempt in range(8):
+            while p < p_max and mags[p - 1] - mags[p] <= 1e-10 * mags[p - 1]:   # keep a pair whole
+                p += 1
+            tau = 0.5 * (mags[p - 1] + mags[p])
+            try:   # LAPACK gees refuses a reordering that round-off moved across tau
+                T, Z, sdim = sla.schur(Hm, output="real", sort=lambda re, im: re * re + im * im > tau * tau,
+                                       check_finite=False)
+                break
+            except np.linalg.LinAlgError:
+                p += 1
+        else:
+            raise RuntimeError(f"Krylov-Schur at sigma = {sigma:.6g}: the Schur form could not be reordered")
+        p = int(sdim)
+        V[:, :p] = V[:, :m] @ Z[:, :p]
+        V[:, p] = V[:, m]
+        H[:] = 0.0
+        H[:p, :p] = T[:p, :p]
+        H[p, :p] = b @ Z[:, :p]
+        j0 = p
+    raise RuntimeError(f"Krylov-Schur at sigma = {sigma:.6g}: {k} eigenpairs not converged after "
+                       f"{max_restarts} restarts")
+
+
+KRYLOV = {"arpack": _krylov_arpack, "block": _krylov_block, "schur": _krylov_schur}
 
 
 @dataclass(frozen=True)
@@ -341,6 +466,33 @@ def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: b
     solve_many = factor.many([sigma for sigma, _ in plans])
     sides = ("N",) if symmetric else ("N", "T")
     runs = [(i, trans) for i in range(len(plans)) for trans in sides]
+    blas = contextlib.nullcontext()
+    pool = None
+    if krylov == "schur":
+        # The Krylov threads run in parallel on one BLAS thread each. (OpenBLAS takes its
+        # thread count from the main thread's setting: raising it inside a worker thread
+        # has no effect, measured.) The batched solve, run while every Krylov thread
+        # waits, is split in two halves solved in two threads instead.
+        from concurrent.futures import ThreadPoolExecutor
+
+        from threadpoolctl import ThreadpoolController
+
+        ctl = ThreadpoolController()
+        n_blas = max([lib.num_threads for lib in ctl.select(user_api="blas").lib_controllers] or [1])
+        blas = ctl.limit(limits=1, user_api="blas")
+        batched = solve_many
+        pool = ThreadPoolExecutor(max_workers=max(n_blas, 1), thread_name_prefix="batched-solve")
+
+        def solve_many(items):
+            groups = _split_items(items, n_blas)
+            if len(groups) == 1:
+                return batched(items)
+            parts = list(pool.map(lambda g: batched([items[j] for j in g]), groups))
+            out = [None] * len(items)
+            for g, part in zip(groups, parts):
+                for j, x in zip(g, part):
+                    out[j] = x
+            return out
     batcher = _Batcher(solve_many, len(runs))
     found: dict = {}
 
@@ -354,10 +506,15 @@ def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: b
             batcher.done()
 
     threads = [threading.Thread(target=run, args=r, name=f"slice-{r[0]}-{r[1]}", daemon=True) for r in runs]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    try:
+        with blas:
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+    finally:
+        if pool is not None:
+            pool.shutdown()
     for key in runs:
         if isinstance(found[key], BaseException):
             raise found[key]
@@ -369,6 +526,23 @@ def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: b
         radius = margin * float(np.abs(lr - sigma).max())
         slices.append(_Slice(sigma, radius, lr, xr, ll, yl, seconds))
     return slices, {"batches": batcher.batches, "columns": batcher.columns, "seconds": seconds}
+
+
+def _split_items(items: list, n_groups: int) -> list[list[int]]:
+    """Indices of ``items`` (``(slot, b, trans)``) in at most ``n_groups`` groups of about
+    equal width, each group of one ``trans`` where possible (a group is one pass over the
+    constraint rows per ``trans`` it holds)."""
+    if n_groups <= 1 or len(items) <= 1:
+        return [list(range(len(items)))]
+    width = [1 if it[1].ndim == 1 else it[1].shape[1] for it in items]
+    by_trans = [[j for j, it in enumerate(items) if it[2] == tr] for tr in ("N", "T")]
+    by_trans = [g for g in by_trans if g]
+    if len(by_trans) >= n_groups:
+        return by_trans
+    g = by_trans[0]                       # one trans only: split it by width
+    half = np.searchsorted(np.cumsum([width[j] for j in g]), 0.5 * sum(width[j] for j in g))
+    half = int(min(max(half, 1), len(g) - 1))
+    return [g[:half], g[half:]]
 
 
 def _count_inverse(counting, target: float, lo: float, hi: float) -> float:
@@ -532,7 +706,8 @@ class _Accepted:
 
 
 def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
-                   krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress):
+                   krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress,
+                   biorthonormalise: bool = True):
     """:func:`sliced_spectrum` with ``concurrent`` slices solved at once (batched solves)."""
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
@@ -590,7 +765,7 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
         say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2: beyond the band, not needed")
     pending = last = None
     lam, x, y, im = acc.assemble(lam_max)
-    y, err = _biorthonormalise(x, y)
+    y, err = _biorthonormalise(x, y) if biorthonormalise else (y, None)
     overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch:
         say(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
@@ -654,7 +829,7 @@ def _plan(covered: float, target: float, density: float, lam0: float, k_max: int
 def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes: int = 400,
                     symmetric: bool = False, krylov: str = "arpack", tol: float = 1e-10,
                     lam_start: float | None = None, concurrent: int = 1, counting=None,
-                    progress=None) -> BandModes:
+                    progress=None, biorthonormalise: bool = True) -> BandModes:
     """All eigenpairs with ``Re lam <= lam_max`` of an operator with a real band spectrum.
 
     Parameters
@@ -696,6 +871,11 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         planned slices is filled by the next round.
     progress : callable(str), optional
         Receives one line per slice (shift, eigenvalues accepted, seconds).
+    biorthonormalise : bool
+        Rescale the left vectors so that ``left^T right = I`` (default). False returns
+        them as the slices give them (unit length, ``biorth_error`` None), for a caller
+        that modifies the vectors and biorthonormalises them itself (the bordered band
+        of :func:`railvib.modal._bordered_band`).
 
     Notes
     -----
@@ -721,7 +901,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         return _sliced_rounds(factor, n, lam_max, scale, slice_modes=slice_modes, symmetric=symmetric,
                               krylov=krylov, tol=tol,
                               lam_start=-1e-6 * lam_max if lam_start is None else float(lam_start),
-                              concurrent=int(concurrent), counting=counting, progress=progress)
+                              concurrent=int(concurrent), counting=counting, progress=progress,
+                              biorthonormalise=biorthonormalise)
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
     sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max
@@ -762,7 +943,7 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         sigma, k = _plan(covered, target, density, lam0, k_max)
     s = stash = None
     lam, x, y, im = acc.assemble(lam_max)
-    y, err = _biorthonormalise(x, y)
+    y, err = _biorthonormalise(x, y) if biorthonormalise else (y, None)
     overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch and progress:
         progress(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")

@@ -344,10 +344,18 @@ def _band_slice_modes(n: int, r: int) -> int:
 
 
 #: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
-#: ARPACK: the block method (4x cheaper per vector here) failed to converge the
-#: first 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows:
-#: 334 of 400 in 2,112 vectors), where ARPACK's restarts took 97 s per side.
-BAND_KRYLOV = "arpack"
+#: Krylov-Schur (:func:`railvib.eigen._krylov_schur`): scipy's ARPACK holds the GIL,
+#: so the concurrent slices' Krylov work ran one thread at a time (CPU / wall 1.03 on
+#: one BLAS thread). Measured on the synthetic problem of benchmarks/fix_band_thesis.py
+#: (23,500 modes, 1,570 rows, 16 slices of k = 200 at once, ``/tmp/probe/round.py``,
+#: 2026-12-18): 241.3 s for the round with ARPACK (95.1 s of it in the batched
+#: solves), 180.2 s with Krylov-Schur (130.0 s in the solves, now split over two
+#: threads); 32 slices of k = 100: 220.9 s and 171.1 s. One run alone (23,500
+#: unknowns, k = 200, one thread): 4.19 s and 442 solves with ARPACK, 3.05 s and 411
+#: solves. The block method (4x cheaper per vector here) failed to converge the first
+#: 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows: 334 of 400
+#: in 2,112 vectors).
+BAND_KRYLOV = "schur"
 #: Slices of the band solver solved at once, their bordered solves batched (one pass
 #: over the constraint rows for all of them, :class:`_bordered_factor`), and the most
 #: eigenvalues per slice then. Each slice holds its Krylov bases (2 x n x (1.5 k + 20))
@@ -415,15 +423,18 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
     band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
                                  symmetric=symmetric, krylov=BAND_KRYLOV, tol=1e-11, lam_start=-0.01 * w2_max,
                                  concurrent=BAND_CONCURRENT, counting=counting,
-                                 progress=(lambda line: say(f"  band solver: {line}")) if say else None)
+                                 progress=(lambda line: say(f"  band solver: {line}")) if say else None,
+                                 biorthonormalise=symmetric)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
-    # (R_r, R_l have orthonormal rows) and restore left^T right = I
+    # (R_r, R_l have orthonormal rows) and make left^T right = I. The slices' vectors
+    # are biorthonormalised once, here, after the projection; the error is measured
+    # on the final vectors by the caller (orthogonality_error of _sliced_nonsymmetric)
     t0 = time.perf_counter()
     right = _project_rows_out(band.right, R_r)
     if symmetric:    # the symmetric caller uses the right basis only (a Rayleigh-Ritz step follows)
         left, err = right, band.health["biorth_error"]
     else:
-        left, err = eigen._biorthonormalise(right, _project_rows_out(band.left, R_l))
+        left, err = eigen._biorthonormalise(right, _project_rows_out(band.left, R_l), measure=False)
     if say:
         say(f"  band: {band.eigenvalues.size} modes projected onto the constraints"
             f"{'' if symmetric else ' and bi-orthonormalised'}, {time.perf_counter() - t0:.1f} s")

@@ -1,9 +1,11 @@
 """Free-free soil layer modes by the W-AFDA finite differences (railvib.soil, Ch. 4),
 checked against an independent Rayleigh-Ritz (Legendre) reference."""
+import functools
 import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import eigen, fdgrid
@@ -252,6 +254,56 @@ def test_slice_planner_sizes_the_last_slice_to_what_is_left():
     r = (sigma - 100.0) / 0.85
     assert k == 400
     assert 2 * r * np.sqrt(sigma / 100.0) == pytest.approx(400, rel=1e-3)
+
+
+def test_krylov_schur_slices_find_the_band_and_restart():
+    """Krylov-Schur slices (k = 60 of 400, so every slice restarts) find exactly the
+    known band with bi-orthonormal left and right vectors, as ARPACK's do."""
+    rng = np.random.default_rng(12)
+    lam = np.sort(rng.uniform(0.0, 100.0, 400))
+    lam[:3] = 0.0
+    a = _known_spectrum(lam, seed=12)
+    band = eigen.sliced_band(a, 70.0, slice_modes=60, krylov="schur")
+    want = lam[lam <= 70.0]
+    assert band.eigenvalues.size == want.size and band.health["slices"] > 1
+    np.testing.assert_allclose(band.eigenvalues, want, atol=1e-8)
+    assert band.health["overlap_mismatch"] == 0
+    dense = a.toarray()
+    assert np.abs(dense @ band.right - band.right * band.eigenvalues).max() < 1e-7 * np.abs(band.right).max()
+    assert np.abs(band.left.T @ dense - band.eigenvalues[:, None] * band.left.T).max() < 1e-7 * np.abs(band.left).max()
+    np.testing.assert_allclose(band.left.T @ band.right, np.eye(want.size), atol=1e-9)
+
+
+def test_krylov_schur_returns_conjugate_pairs_whole_and_reports_non_convergence(monkeypatch):
+    """On a real matrix with complex pairs the k nearest eigenvalues come with both
+    members of a pair, each with its eigenvector; with no restart allowed a slice that
+    needs one raises, and the slice driver falls back to ARPACK."""
+    rng = np.random.default_rng(5)
+    n = 300
+    blocks = [np.array([[a, b], [-b, a]]) for a, b in zip(rng.uniform(1, 10, n // 4), rng.uniform(0.01, 0.5, n // 4))]
+    d = sla.block_diag(*blocks, np.diag(rng.uniform(1, 10, n - 2 * (n // 4))))
+    s = np.eye(n) + 0.1 * rng.standard_normal((n, n)) / np.sqrt(n)
+    a = s @ d @ np.linalg.inv(s)
+    sigma = 5.0
+    lu = sla.lu_factor(a - sigma * np.eye(n))
+
+    def solve(b, trans):
+        return sla.lu_solve(lu, b, trans=0 if trans == "N" else 1)
+
+    ev = np.linalg.eigvals(a)
+    near = ev[np.argsort(np.abs(ev - sigma))]
+    for k in (20, 21, 40):
+        lam, x = eigen._krylov_schur(solve, n, sigma, k, "N", 1e-11)
+        assert lam.size in (k, k + 1)
+        cplx = lam[np.abs(lam.imag) > 1e-8]
+        assert all(np.min(np.abs(lam - c.conjugate())) < 1e-8 for c in cplx)   # pairs whole
+        np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(near[:lam.size]), atol=1e-8)
+        assert np.abs(a @ x - x * lam).max() < 1e-8
+    with pytest.raises(RuntimeError, match="not converged after 0 restarts"):
+        eigen._krylov_schur(solve, n, sigma, 40, "N", 1e-11, max_restarts=0)
+    monkeypatch.setitem(eigen.KRYLOV, "schur", functools.partial(eigen._krylov_schur, max_restarts=0))
+    lam, x = eigen._run_krylov("schur", solve, n, sigma, 40, "N", 1e-11)   # ARPACK takes over
+    np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(near[:lam.size]), atol=1e-8)
 
 
 def test_block_krylov_slices_find_the_same_band_as_arpack():

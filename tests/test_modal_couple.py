@@ -526,7 +526,7 @@ def test_band_solver_equals_dense(skew):
     assert hb["orthogonality_error"] < 1e-10 and np.abs(S_r @ Qb).max() < 1e-10 * np.abs(S_r).max()
 
 
-@pytest.mark.parametrize("skew, krylov", [(0.0, "arpack"), (0.05, "arpack"), (0.05, "block")])
+@pytest.mark.parametrize("skew, krylov", [(0.0, "arpack"), (0.05, "arpack"), (0.05, "block"), (0.05, "schur")])
 def test_band_solver_in_several_slices_equals_dense(skew, krylov, monkeypatch):
     """With at most 60 eigenvalues per slice the band (~250 modes) takes several
     slices; the result is the dense one and every overlap agrees."""
@@ -597,9 +597,10 @@ def test_band_slice_size_grows_with_the_problem_and_is_clipped():
     assert k[-1] == modal.BAND_SLICE_MODES
 
 
-def _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, concurrent):
+def _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, concurrent, krylov="arpack"):
     monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
     monkeypatch.setattr(modal, "BAND_CONCURRENT", concurrent)
+    monkeypatch.setattr(modal, "BAND_KRYLOV", krylov)
     lines = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
@@ -608,15 +609,20 @@ def _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, concurrent):
     return out, lines
 
 
-@pytest.mark.parametrize("skew", [0.0, 0.05])
-def test_concurrent_slices_equal_sequential(skew, monkeypatch):
+@pytest.mark.parametrize("skew, krylov", [(0.0, "arpack"), (0.05, "arpack"), (0.05, "schur")])
+def test_concurrent_slices_equal_sequential(skew, krylov, monkeypatch):
     """Slices solved four at a time, their bordered solves batched, give the band of
     slices solved one after another (and of the dense solver): same eigenvalues, same
-    spectral projector, no overlap mismatch, in fewer rounds than slices."""
+    spectral projector, no overlap mismatch, in fewer rounds than slices. With the
+    Krylov-Schur runs the round limits BLAS to one thread and restores it after."""
+    from threadpoolctl import threadpool_info
+
     omega2, S_r, S_l = _random_modal_problem(skew=skew)
     w2_max = (2 * np.pi * 25.0) ** 2
-    (w1, Q1, L1, h1), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 1)
-    (w4, Q4, L4, h4), lines = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
+    blas_before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+    (w1, Q1, L1, h1), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 1, krylov)
+    (w4, Q4, L4, h4), lines = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4, krylov)
+    assert [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"] == blas_before
     assert h4["band_solver_concurrent"] == 4 and h1["band_solver_concurrent"] == 1
     assert h4["band_solver_rounds"] < h4["band_solver_slices"] and h4["band_solver_slices"] >= 4
     assert h4["band_solver_overlap_mismatch"] == 0 and h4["band_solver_overlap_checked"] > 0
