@@ -260,10 +260,10 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
     V[:, 0] = v / np.linalg.norm(v)
     rng = None
     j0 = 0
-    # convergence is also checked inside a cycle, every check_every steps once the basis
-    # holds k + (m - k) / 2 vectors: a run then stops within a few solves of converging
-    # (the batched rounds last as long as their slowest run)
-    check_every, first_check = max(8, (m - k) // 6), k + (m - k) // 2
+    # convergence is checked on the full basis only, as ARPACK does: checked every few
+    # steps inside a cycle (from k + (m - k) / 2 vectors), a left run on the thesis fixing
+    # stopped with 21 of the k nearest eigenvalues missing from its converged set
+    # (2026-12-18; the slice's right/left check caught it)
     ritz: dict = {}
 
     def _ritz_check(jj):
@@ -310,11 +310,6 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
             else:
                 H[j + 1, j] = nrm
                 V[:, j + 1] = w / nrm
-            jj = j + 1
-            if jj < m and jj >= first_check and (jj - j0) % check_every == 0:
-                done = _ritz_check(jj)
-                if done is not None:
-                    return done
         done = _ritz_check(m)
         if done is not None:
             return done
@@ -746,7 +741,15 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
                 say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2, {s.lam_r.size} eigenvalues: inside the "
                     "covered range, not needed")
                 continue
-            got = acc.take(s)
+            try:
+                got = acc.take(s)
+            except SliceMismatch as err:
+                if krylov == "arpack":
+                    raise
+                say(f"slice {num}: {err}; solved again by ARPACK")
+                s = _solve_slice(factor, n, s.sigma, int(s.lam_r.size), symmetric=symmetric, krylov="arpack",
+                                 tol=tol)
+                got = acc.take(s)
             covered = acc.covered
             empty = np.zeros((n, 0))
             last = dataclasses.replace(s, right=empty, left=empty)   # planning needs its eigenvalues only
@@ -776,17 +779,21 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
                                      seconds=time.perf_counter() - t0, n=n), imag=im)
 
 
+class SliceMismatch(RuntimeError):
+    """The right and left Krylov runs of a slice found different eigenvalues."""
+
+
 def _accept(s: _Slice, lo: float, hi: float, scale: float):
     """Real eigenpairs of slice ``s`` with ``lo < Re lam <= hi`` (right and left matched)."""
     take_r = np.flatnonzero((s.lam_r.real > lo) & (s.lam_r.real <= hi))
     take_l = np.flatnonzero((s.lam_l.real > lo) & (s.lam_l.real <= hi))
     if take_r.size != take_l.size:
-        raise RuntimeError(f"slice at sigma={s.sigma:.6g}: {take_r.size} right but {take_l.size} left "
-                           "eigenvalues in the accepted window; increase slice_modes")
+        raise SliceMismatch(f"slice at sigma={s.sigma:.6g}: {take_r.size} right but {take_l.size} left "
+                            "eigenvalues in the accepted window; increase slice_modes")
     order_r = take_r[np.lexsort((s.lam_r.imag[take_r], s.lam_r.real[take_r]))]
     order_l = take_l[np.lexsort((s.lam_l.imag[take_l], s.lam_l.real[take_l]))]
     if np.abs(s.lam_r.real[order_r] - s.lam_l.real[order_l]).max(initial=0) > 1e-6 * scale:
-        raise RuntimeError(f"slice at sigma={s.sigma:.6g}: left and right eigenvalues disagree")
+        raise SliceMismatch(f"slice at sigma={s.sigma:.6g}: left and right eigenvalues disagree")
     lam, x, _ = _realify(s.lam_r[order_r], s.right[:, order_r], scale)
     _, y, _ = _realify(s.lam_l[order_l], s.left[:, order_l], scale)
     return lam, x, y, s.lam_r.imag[order_r]

@@ -700,3 +700,29 @@ def test_an_error_in_a_batched_solve_reaches_the_caller():
 
     with pytest.raises(FloatingPointError, match="singular Schur complement"):
         eigen.sliced_spectrum(Broken(), 200, 1.0, 1.0, slice_modes=10, concurrent=3)
+
+
+def test_a_slice_whose_left_run_misses_eigenvalues_is_solved_again_by_arpack(monkeypatch):
+    """If a slice's right and left Krylov-Schur runs disagree (here the left run is made
+    to lose its three nearest eigenpairs), the round solves that slice again by ARPACK
+    and the band is still the dense one."""
+    from railvib import eigen
+
+    real = eigen._krylov_schur
+
+    def lossy(solve, n, sigma, k, trans, tol=1e-10, **kw):
+        lam, vec = real(solve, n, sigma, k, trans, tol, **kw)
+        if trans == "T":
+            keep = np.argsort(np.abs(lam - sigma))[3:]
+            lam, vec = lam[keep], vec[:, keep]
+        return lam, vec
+
+    monkeypatch.setitem(eigen.KRYLOV, "schur", lossy)
+    omega2, S_r, S_l = _random_modal_problem(skew=0.05)
+    w2_max = (2 * np.pi * 25.0) ** 2
+    (w4, Q4, L4, h4), lines = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4, "schur")
+    assert any("solved again by ARPACK" in line for line in lines)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpectrumWarning)
+        wd, Qd, Ld, _ = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+    _assert_same_band((wd, Qd, Ld), (w4, Q4, L4))
