@@ -344,18 +344,18 @@ def _band_slice_modes(n: int, r: int) -> int:
 
 
 #: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
-#: Krylov-Schur (:func:`railvib.eigen._krylov_schur`): scipy's ARPACK holds the GIL,
-#: so the concurrent slices' Krylov work ran one thread at a time (CPU / wall 1.03 on
-#: one BLAS thread). Measured on the synthetic problem of benchmarks/fix_band_thesis.py
-#: (23,500 modes, 1,570 rows, 16 slices of k = 200 at once, ``/tmp/probe/round.py``,
-#: 2026-12-18): 241.3 s for the round with ARPACK (95.1 s of it in the batched
-#: solves), 180.2 s with Krylov-Schur (130.0 s in the solves, now split over two
-#: threads); 32 slices of k = 100: 220.9 s and 171.1 s. One run alone (23,500
-#: unknowns, k = 200, one thread): 4.19 s and 442 solves with ARPACK, 3.05 s and 411
-#: solves. The block method (4x cheaper per vector here) failed to converge the first
-#: 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows: 334 of 400
-#: in 2,112 vectors).
-BAND_KRYLOV = "schur"
+#: ARPACK. Krylov-Schur (:func:`railvib.eigen._krylov_schur`, numpy, GIL released;
+#: scipy's ARPACK holds the GIL, so the concurrent slices' Krylov work runs one thread
+#: at a time, CPU / wall 1.03 on one BLAS thread) was faster on the synthetic problem
+#: of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k = 200 at
+#: once, ``/tmp/probe/round.py``, 2026-12-18: 241.3 s for the round with ARPACK,
+#: 180.2 s with Krylov-Schur and convergence checks inside a cycle, 205.1 s without)
+#: but on the thesis fixing (2026-12-18) its left runs missed eigenvalues in every
+#: slice (e.g. 194 right against 152 left in the first slice's window; ARPACK finds
+#: the right runs' count), so every slice was solved again by ARPACK. The block method
+#: (4x cheaper per vector here) failed to converge the first 400-eigenvalue slice of a
+#: thesis-size problem (15,000 modes, 2,000 rows: 334 of 400 in 2,112 vectors).
+BAND_KRYLOV = "arpack"
 #: Slices of the band solver solved at once, their bordered solves batched (one pass
 #: over the constraint rows for all of them, :class:`_bordered_factor`), and the most
 #: eigenvalues per slice then. Each slice holds its Krylov bases (2 x n x (1.5 k + 20))
