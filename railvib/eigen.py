@@ -247,6 +247,11 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
     of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k =
     200), one BLAS thread: CPU time / wall time 1.03 with ARPACK.
 
+    Not the default of any solver: on the thesis fixing (2026-12-18) its left
+    (transposed) runs missed eigenvalues in every slice, which the slice's right/left
+    check caught (:class:`SliceMismatch`; the round then solves the slice again by
+    ARPACK). The cause is not known yet.
+
     Raises RuntimeError if the k wanted pairs have not converged after
     ``max_restarts`` restarts (:func:`_run_krylov` then falls back to ARPACK).
     """

@@ -172,9 +172,9 @@ def _load_basis(q, f_full) -> np.ndarray:
     span of those unit vectors, and the SVD of :func:`_column_basis` is taken on those
     rows only (the same singular values and, embedded, the same left vectors; zero
     rows add nothing). Measured on a thesis layer-3 class (8,892 class DOFs, 4,180
-    loads, 517 independent): 60.5 s for the SVD of the whole 8,892 x 4,180 block on
-    one thread, against the 78 s of the whole class enrichment
-    (``/tmp/probe/enr.py``, 2026-12-18).
+    loads, 517 independent; ``python benchmarks/enrich_load_basis.py``, 2026-12-18, one
+    thread): 3.43 s, against 62.4 s for the SVD of the whole 8,892 x 4,180 block, which
+    was most of the class's enrichment (78-97 s per class before, 29-35 s since).
     """
     g = q.T @ f_full
     if sp.issparse(g):

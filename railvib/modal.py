@@ -348,7 +348,8 @@ def _band_slice_modes(n: int, r: int) -> int:
 #: scipy's ARPACK holds the GIL, so the concurrent slices' Krylov work runs one thread
 #: at a time, CPU / wall 1.03 on one BLAS thread) was faster on the synthetic problem
 #: of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k = 200 at
-#: once, ``/tmp/probe/round.py``, 2026-12-18: 241.3 s for the round with ARPACK,
+#: once, ``python benchmarks/band_round.py 23500 1570 16 200 300 arpack``, 2026-12-18:
+#: 241.3 s for the round with ARPACK,
 #: 180.2 s with Krylov-Schur and convergence checks inside a cycle, 205.1 s without)
 #: but on the thesis fixing (2026-12-18) its left runs missed eigenvalues in every
 #: slice (e.g. 194 right against 152 left in the first slice's window; ARPACK finds
