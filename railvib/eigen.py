@@ -77,8 +77,8 @@ def _biorthonormalise(x: np.ndarray, y: np.ndarray, measure: bool = True) -> tup
     """Rescale the left vectors so that y^T x = I; handles degenerate eigenvalues.
 
     Returns the new left vectors and ``max |y^T x - I|`` measured on them, or None with
-    ``measure=False`` (for a caller that measures it on its final vectors: at thesis
-    size each k x k Gram matrix of n-vectors costs about 20 s).
+    ``measure=False`` (for a caller that measures it on its final vectors: each check
+    is another k x k Gram matrix of n-vectors).
     """
     g = y.T @ x
     y_new = np.linalg.solve(g, y.T).T  # y_new^T x = g^-1 g = I
@@ -269,28 +269,6 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
     # steps inside a cycle (from k + (m - k) / 2 vectors), a left run on the thesis fixing
     # stopped with 21 of the k nearest eigenvalues missing from its converged set
     # (2026-12-18; the slice's right/left check caught it)
-    ritz: dict = {}
-
-    def _ritz_check(jj):
-        """The wanted pairs from the basis of jj vectors if they have converged (else None;
-        the Ritz values are kept in ``ritz`` for the restart)."""
-        theta, S = sla.eig(H[:jj, :jj], check_finite=False)
-        order = np.argsort(-np.abs(theta), kind="stable")
-        ritz.update(theta=theta, order=order)
-        res = np.abs(H[jj, :jj] @ S)
-        kk = k
-        if kk < jj and theta[order[kk - 1]].imag != 0 and abs(theta[order[kk]] - np.conj(theta[order[kk - 1]])) \
-                <= 1e-12 * abs(theta[order[0]]):
-            kk += 1                       # the k-th is one of a conjugate pair: return both
-        want = order[:kk]
-        if not np.all(res[want] <= tol * np.abs(theta[want])):
-            return None
-        x = np.empty((n, kk), complex)
-        x.real = V[:, :jj] @ S[:, want].real
-        x.imag = V[:, :jj] @ S[:, want].imag
-        x /= np.linalg.norm(x, axis=0)
-        return sigma + 1.0 / theta[want], x
-
     for restart in range(max_restarts + 1):
         for j in range(j0, m):
             w = solve(V[:, j], trans)
@@ -315,14 +293,24 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
             else:
                 H[j + 1, j] = nrm
                 V[:, j + 1] = w / nrm
-        done = _ritz_check(m)
-        if done is not None:
-            return done
-        if restart == max_restarts:
-            break
         Hm = H[:m, :m]
         b = H[m, :m].copy()
-        theta, order = ritz["theta"], ritz["order"]
+        theta, S = sla.eig(Hm, check_finite=False)
+        order = np.argsort(-np.abs(theta), kind="stable")
+        res = np.abs(b @ S)
+        kk = k
+        if theta[order[kk - 1]].imag != 0 and abs(theta[order[kk]] - np.conj(theta[order[kk - 1]])) \
+                <= 1e-12 * abs(theta[order[0]]):
+            kk += 1                       # the k-th is one of a conjugate pair: return both
+        want = order[:kk]
+        if np.all(res[want] <= tol * np.abs(theta[want])):
+            x = np.empty((n, kk), complex)
+            x.real = V[:, :m] @ S[:, want].real
+            x.imag = V[:, :m] @ S[:, want].imag
+            x /= np.linalg.norm(x, axis=0)
+            return sigma + 1.0 / theta[want], x
+        if restart == max_restarts:
+            break
         mags = np.abs(theta[order])
         p = keep
         p_max = m - max(2, (m - k) // 8)      # every restart adds at least (m - k) / 8 vectors
