@@ -247,10 +247,12 @@ def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 
     of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k =
     200), one BLAS thread: CPU time / wall time 1.03 with ARPACK.
 
-    Not the default of any solver: on the thesis fixing (2026-12-18) its left
-    (transposed) runs missed eigenvalues in every slice, which the slice's right/left
-    check caught (:class:`SliceMismatch`; the round then solves the slice again by
-    ARPACK). The cause is not known yet.
+    The band solver's default (:data:`railvib.modal.BAND_KRYLOV`). A first trial on
+    the thesis fixing (2026-12-18) had its runs miss eigenvalues in every slice: the
+    batched solves split over two threads called scipy's ``lu_solve``, whose OpenBLAS
+    ``getrs`` is not thread-safe (:data:`railvib.modal._GETRS_LOCK`); the slice's
+    right/left check caught it (:class:`SliceMismatch`; the round then solves the
+    slice again by ARPACK).
 
     Raises RuntimeError if the k wanted pairs have not converged after
     ``max_restarts`` restarts (:func:`_run_krylov` then falls back to ARPACK).
@@ -592,6 +594,20 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
     return plans
 
 
+#: A round takes up to this fraction more than ``concurrent`` slices when they finish
+#: the band, rather than leaving them to a round of their own: on the thesis fixing
+#: (2026-12-18, ARPACK) a last round of 3 slices took 107.3 s, 0.28 s per batched
+#: solve against 0.58 s for 16 slices.
+FOLD_TAIL = 0.25
+
+
+def _fold_tail(plans: list, concurrent: int, fold: float = FOLD_TAIL) -> list:
+    """The slices of one round from ``plans`` (all the slices needed to finish the band,
+    or more than ``2 concurrent``, in :func:`_plan_round`'s order): all of them if they
+    are at most ``(1 + fold) concurrent``, else the first ``concurrent``."""
+    return plans if len(plans) <= int(concurrent * (1.0 + fold)) else plans[:concurrent]
+
+
 def _density_counting(s: _Slice, covered: float):
     """A counting function for :func:`_plan_round` from the density measured on slice
     ``s``, growing as sqrt(lam) as in :func:`_plan` (its value at ``covered`` is 0,
@@ -713,8 +729,8 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
             plans = [(lam_start, k_max)]
         else:
             count = _scaled_counting(counting, last) if counting is not None else _density_counting(last, covered)
-            plans = _plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max, concurrent,
-                                scale)
+            plans = _fold_tail(_plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max,
+                                           2 * concurrent + 1, scale), concurrent)
         n_rounds += 1
         solved, figures = _solve_round(factor, n, plans, symmetric=symmetric, krylov=krylov, tol=tol)
         batches += figures["batches"]
@@ -860,6 +876,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         ``factor`` with a ``many(shifts) -> solve_many(items)`` method (``items``: a
         list of ``(slot, b, trans)``, the result a list of solutions). 1: one slice
         after another, each planned from the density measured on the one before.
+        A round that finishes the band takes up to ``(1 + FOLD_TAIL) concurrent``
+        (:func:`_fold_tail`).
     counting : callable(lam) -> float, optional
         With ``concurrent > 1``: an estimate of the number of eigenvalues below lam
         (e.g. the unconstrained eigenvalues of a constrained problem, whose

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -257,6 +258,20 @@ def _pencil_pairs(Kr: np.ndarray, Mr: np.ndarray):
     return lam_re, lam_im, Xr, Y, cond
 
 
+#: Serialises ``scipy.linalg.lu_solve`` across threads. LAPACK ``getrs`` of the OpenBLAS
+#: bundled with scipy 1.17.1 (0.3.30, pthreads) returns wrong results when two Python
+#: threads call it at once with the BLAS limited to one thread:
+#: ``python benchmarks/getrs_threads.py`` (2026-12-18) gave 260 of 600 concurrent
+#: solves with a 1,566 x 1,566 factor different from the sequential ones, 3 of 600 at
+#: 400 and at 200, none at 100 (a probe of numpy's matmul and solve and of scipy's
+#: dgemm, eigvals and solve_triangular the same way showed none). The
+#: Krylov-Schur rounds split the batched solves over two threads
+#: (:func:`railvib.eigen._solve_round`); that is what made their slices miss
+#: eigenvalues on the thesis fixing. The solves it guards are the small r x r ones;
+#: the products with the constraint rows still run in parallel.
+_GETRS_LOCK = threading.Lock()
+
+
 class _bordered_factor:
     """Shift-inverse of the constrained problem in modal coordinates, for any shift.
 
@@ -301,8 +316,9 @@ class _bordered_factor:
             T = Ra @ Y
             cols = np.cumsum([0] + widths)
             MU = np.empty_like(T)
-            for j, c0, c1 in zip(sel, cols[:-1], cols[1:]):
-                MU[:, c0:c1] = -sla.lu_solve(preps[items[j][0]][1], T[:, c0:c1], trans=tr, check_finite=False)
+            with _GETRS_LOCK:
+                for j, c0, c1 in zip(sel, cols[:-1], cols[1:]):
+                    MU[:, c0:c1] = -sla.lu_solve(preps[items[j][0]][1], T[:, c0:c1], trans=tr, check_finite=False)
             X = Y + dinv * (Rb.T @ MU)
             for j, c0, c1 in zip(sel, cols[:-1], cols[1:]):
                 out[j] = X[:, c0:c1] if items[j][1].ndim == 2 else X[:, c0]
@@ -343,20 +359,20 @@ def _band_slice_modes(n: int, r: int) -> int:
     return int(min(max(k, BAND_SLICE_MODES_MIN), BAND_SLICE_MODES))
 
 
-#: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`).
-#: ARPACK. Krylov-Schur (:func:`railvib.eigen._krylov_schur`, numpy, GIL released;
-#: scipy's ARPACK holds the GIL, so the concurrent slices' Krylov work runs one thread
-#: at a time, CPU / wall 1.03 on one BLAS thread) was faster on the synthetic problem
-#: of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k = 200 at
-#: once, ``python benchmarks/band_round.py 23500 1570 16 200 300 arpack``, 2026-12-18:
-#: 241.3 s for the round with ARPACK,
-#: 180.2 s with Krylov-Schur and convergence checks inside a cycle, 205.1 s without)
-#: but on the thesis fixing (2026-12-18) its left runs missed eigenvalues in every
-#: slice (e.g. 194 right against 152 left in the first slice's window; ARPACK finds
-#: the right runs' count), so every slice was solved again by ARPACK. The block method
-#: (4x cheaper per vector here) failed to converge the first 400-eigenvalue slice of a
-#: thesis-size problem (15,000 modes, 2,000 rows: 334 of 400 in 2,112 vectors).
-BAND_KRYLOV = "arpack"
+#: Krylov method of the band solver's slices (:func:`railvib.eigen.sliced_spectrum`):
+#: Krylov-Schur (:func:`railvib.eigen._krylov_schur`, numpy, GIL released, so the
+#: concurrent slices' Krylov work runs in parallel; scipy's ARPACK holds the GIL, CPU
+#: / wall 1.03 on one BLAS thread). Measured on the thesis fixing's odd class (23,273
+#: modes, 1,566 rows; its second round's 16 slices of k = 200 solved at once,
+#: ``python benchmarks/fix_band_round_thesis.py round ... second``, 2026-12-18): 186.8 s against 225.9 s
+#: with ARPACK, the same eigenvalues and no right/left mismatch; its first slice
+#: alone 37.4 s against 58.2 s in the stage log. An earlier trial (2026-12-18) had its
+#: slices miss eigenvalues: scipy's getrs is not thread-safe (:data:`_GETRS_LOCK`).
+#: A slice whose right and left runs still disagree is solved again by ARPACK. The
+#: block method (4x cheaper per vector here) failed to converge the first
+#: 400-eigenvalue slice of a thesis-size problem (15,000 modes, 2,000 rows: 334 of
+#: 400 in 2,112 vectors).
+BAND_KRYLOV = "schur"
 #: Slices of the band solver solved at once, their bordered solves batched (one pass
 #: over the constraint rows for all of them, :class:`_bordered_factor`), and the most
 #: eigenvalues per slice then. Each slice holds its Krylov bases (2 x n x (1.5 k + 20))
@@ -1542,6 +1558,83 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
     return Xn, max_cluster
 
 
+#: Largest 1-norm condition number of the modal ``F`` for which the left state vectors
+#: are taken from ``F^-T`` (a sparse block-diagonal solve) rather than ``E2^-T``.
+LEFT_FROM_F_MAX_COND = 1.0e8
+#: Off-diagonal entries of the scaled ``Y^T E2 X`` above this are corrected (a sparse
+#: solve over the linked pairs, e.g. a degenerate cluster); below it they are the
+#: reported orthogonality error.
+BIORTH_LINK_TOL = 1.0e-12
+
+
+def _left_state_vectors(P: np.ndarray, lam: np.ndarray, F, lu) -> tuple[np.ndarray, str]:
+    """Left state vectors ``Y`` (m, k), ``Y^T E2 = P^T``, from the left eigenvectors
+    ``P`` of ``G = E2^-1 F`` (``P^T G = Lambda P^T``).
+
+    Since ``Y^T F = P^T E2^-1 F = Lambda P^T``, also ``Y = F^-T P Lambda``. With the
+    sparse block-diagonal ``F`` of the modal form (:class:`_StateLayout`) that is a
+    solve with 2 x 2 blocks, O(m k), where ``E2^-T P`` costs two dense triangular
+    solves, 2 m^2 k flops. Used when ``F`` is sparse and its 1-norm condition number
+    is at most :data:`LEFT_FROM_F_MAX_COND` (a Jordan mode at 0 makes it singular);
+    otherwise the LU factors ``lu`` of ``E2`` are used. Returns ``Y`` and the route
+    taken (``"F"`` or ``"E2"``).
+    """
+    import scipy.sparse.linalg as spla
+
+    if sp.issparse(F) and F.shape[0]:
+        Fc = sp.csc_matrix(F)
+        try:
+            fl = spla.splu(sp.csc_matrix(Fc.T))
+            inv_norm = spla.onenormest(spla.LinearOperator(Fc.shape, matvec=lambda v: fl.solve(v, trans="T"),
+                                                           rmatvec=lambda v: fl.solve(v), dtype=float))
+            cond = float(abs(Fc).sum(axis=0).max()) * float(inv_norm)
+        except RuntimeError:       # exactly singular
+            cond = np.inf
+        if np.isfinite(cond) and cond <= LEFT_FROM_F_MAX_COND:
+            B = P * lam
+            Y = np.empty_like(P)
+            Y.real = fl.solve(np.ascontiguousarray(B.real))
+            Y.imag = fl.solve(np.ascontiguousarray(B.imag))
+            return Y, "F"
+    Y = np.empty_like(P)
+    Y.real = sla.lu_solve(lu, P.real, trans=1, check_finite=False)
+    Y.imag = sla.lu_solve(lu, P.imag, trans=1, check_finite=False)
+    return Y, "E2"
+
+
+def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LINK_TOL):
+    """Left vectors ``Y'`` with ``Y'^T E2 X = I`` from ``Gm = Y^T E2 X`` (k, k).
+
+    Distinct eigenvalues give an ``Gm`` diagonal to round-off: ``Y' = Y D^-1``,
+    ``D = diag(Gm)``. Off-diagonal entries of ``S = D^-1 Gm - I`` above ``tol``
+    (degenerate or clustered eigenvalues, whose dgeev vectors are not biorthogonal)
+    are removed with ``Y'^T = (I + S_b)^-1 D^-1 Y^T``, ``S_b`` the entries above
+    ``tol``: a sparse solve over the linked pairs, not a dense (k x k) one. The
+    remaining error ``(I + S_b)^-1 (S - S_b)`` is returned as computed.
+
+    Returns ``Y'``, the orthogonality error ``max |Y'^T E2 X - I|`` and the number of
+    linked (corrected) pairs.
+    """
+    import scipy.sparse.linalg as spla
+
+    d = np.diag(Gm).copy()
+    S = Gm / d[:, None]
+    S[np.diag_indices_from(S)] -= 1.0
+    Y = Y / d
+    big = np.abs(S) > tol
+    n_linked = int(np.count_nonzero(big))
+    if not n_linked:
+        return Y, float(np.abs(S).max()), 0
+    r, c = np.nonzero(big)
+    k = S.shape[0]
+    Sb = sp.csc_matrix((S[r, c], (r, c)), shape=(k, k))
+    fl = spla.splu(sp.csc_matrix(sp.identity(k, dtype=complex, format="csc") + Sb))
+    Y = np.ascontiguousarray(fl.solve(np.ascontiguousarray(Y.T))).T
+    S[r, c] = 0.0
+    err = float(np.abs(fl.solve(S)).max())
+    return Y, err, n_linked
+
+
 def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line: None):
     """Damped modes of the real first-order modal form ``E2 s' = F s + Wr^T f``, in
     modal state coordinates.
@@ -1553,11 +1646,13 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
     handled by :func:`_symmetric_normalise`).
 
     Non-symmetric: the left vectors come from the same ``dgeev`` call (a left vector
-    ``v`` of ``G``, ``v^H G = lambda v^H``, gives ``y = E2^-T conj(v)``), and only the
-    kept half is biorthonormalised (``g = conj(V)^T X``, an (m/2)^2 system), where the
-    inverse of the whole m x m complex eigenvector matrix costs about as much as
+    ``v`` of ``G``, ``v^H G = lambda v^H``, gives ``y = E2^-T conj(v)``, or the cheaper
+    ``lambda F^-T conj(v)``, :func:`_left_state_vectors`), and only the kept half is
+    biorthonormalised from ``Y^T E2 X`` (:func:`_biorthonormalise_left`: a diagonal
+    scaling, and a sparse solve over the linked pairs of degenerate clusters), where
+    the inverse of the whole m x m complex eigenvector matrix costs about as much as
     ``dgeev`` itself at the thesis size. Only the kept half of the eigenvectors is
-    made complex. Health: ``eigenvalue_condition_max``, the largest condition number
+    made complex. Health: ``left_vectors_from``, ``biorth_linked_pairs``. Health: ``eigenvalue_condition_max``, the largest condition number
     ``|v| |x| / |v^H x|`` of an eigenvalue of ``G``.
 
     Parameters
@@ -1611,29 +1706,30 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
         # the left vector of G is conj(E2 x) here: |E2 x| |x| / |x^T E2 x|, = |E2 x| |x|
         cond = np.linalg.norm(E2X, axis=0) * np.linalg.norm(Xk, axis=0)
     else:
-        P = np.conj(_complex_eigvecs(lam, vl, idx))      # P = E2^T Y up to the normalisation
+        P = np.conj(_complex_eigvecs(lam, vl, idx))      # P^T G = Lambda P^T, so Y = E2^-T P up to scaling
         del vl
-        E2X = _real_times_complex(E2, Xk)
-        g = P.T @ Xk                                      # = Y^T E2 X
+        g_diag = np.einsum("ij,ij->j", P, Xk)             # diag(Y^T E2 X) before scaling
         cond = (np.linalg.norm(P, axis=0) * np.linalg.norm(Xk, axis=0)
-                / np.maximum(np.abs(np.diag(g)), np.finfo(float).tiny))
-        if idx.size:
-            P = np.linalg.solve(g, P.T).T                 # now P^T X = I (degenerate clusters included)
-        del g
-        Yk = np.empty_like(P)
-        Yk.real = sla.lu_solve(lu, P.real, trans=1, check_finite=False)
-        Yk.imag = sla.lu_solve(lu, P.imag, trans=1, check_finite=False)
+                / np.maximum(np.abs(g_diag), np.finfo(float).tiny))
+        Y0, left_route = _left_state_vectors(P, lam_k, F, lu)
         del P
+        health["left_vectors_from"] = left_route
+        E2X = _real_times_complex(E2, Xk)
+        Yk, orth_err, n_linked = _biorthonormalise_left(Y0, Y0.T @ E2X) if idx.size else (Y0, 0.0, 0)
+        del Y0
+        health["orthogonality_error"] = orth_err
+        health["biorth_linked_pairs"] = n_linked
     del lu
     health["eigenvalue_condition_max"] = float(cond.max()) if idx.size else 0.0
     if health["eigenvalue_condition_max"] > 1e10:
         warnings.warn(f"an eigenvalue is ill-conditioned (condition number {health['eigenvalue_condition_max']:.3g}):"
                       f" a (nearly) defective, critically damped pencil; results may be inaccurate",
                       SpectrumWarning, stacklevel=3)
-    orth = Yk.T @ E2X
-    orth[np.diag_indices_from(orth)] -= 1.0
-    health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
-    del orth
+    if sym:
+        orth = Yk.T @ E2X
+        orth[np.diag_indices_from(orth)] -= 1.0
+        health["orthogonality_error"] = float(np.abs(orth).max()) if idx.size else 0.0
+        del orth
     resid = _real_times_complex(F, Xk)
     resid -= E2X * lam_k
     f_max_abs = float(abs(F).max()) if F.shape[0] else 0.0

@@ -651,6 +651,31 @@ def test_batched_bordered_solves_equal_single_solves():
         assert np.abs(x - single).max() <= 1e-12 * np.abs(single).max()
 
 
+def test_batched_solves_from_two_threads_equal_sequential():
+    """The Krylov-Schur rounds run halves of a batch in two threads on one BLAS thread.
+    scipy's bundled OpenBLAS getrs gives wrong results when called so (modal._GETRS_LOCK):
+    the solves from two threads at once must equal the sequential ones, every time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from threadpoolctl import threadpool_limits
+
+    rng = np.random.default_rng(3)
+    n, r = 2500, 1200
+    omega2 = np.sort(rng.uniform(0.0, 1.0e6, n))
+    R_r = np.linalg.qr(rng.standard_normal((n, r)))[0].T
+    R_l = np.linalg.qr(R_r.T + 0.05 * rng.standard_normal((n, r)))[0].T
+    solve_many = modal._bordered_factor(omega2, R_r, R_l).many([2.0e5, 6.0e5])
+    halves = [[(0, rng.standard_normal((n, 3)), "N"), (1, rng.standard_normal((n, 2)), "N")],
+              [(0, rng.standard_normal((n, 3)), "T"), (1, rng.standard_normal(n), "T")]]
+    reference = [solve_many(h) for h in halves]
+    wrong = 0
+    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(2) as pool:
+        for _ in range(40):
+            for got, ref in zip(pool.map(solve_many, halves), reference):
+                wrong += sum(int(np.abs(x - y).max() > 1e-12 * np.abs(y).max()) for x, y in zip(got, ref))
+    assert wrong == 0
+
+
 def test_concurrent_slices_survive_a_wrong_density_estimate():
     """A counting estimate that puts every eigenvalue at one point leaves gaps between
     the planned slices; later rounds fill them and the band is still the dense one."""
@@ -673,6 +698,16 @@ def test_concurrent_slices_survive_a_wrong_density_estimate():
     assert band.eigenvalues.size == wd.size
     el = wd > 0
     assert np.max(np.abs(band.eigenvalues[el] - wd[el]) / wd[el]) < 1e-9
+
+
+def test_a_round_takes_the_tail_that_finishes_the_band():
+    from railvib import eigen
+
+    plans = [(float(i), 10) for i in range(5)]
+    assert eigen._fold_tail(plans, 4) == plans                   # 5 <= 1.25 x 4: one round
+    assert eigen._fold_tail(plans + [(5.0, 10)], 4) == plans[:4]  # 6 slices: 4 now, 2 later
+    assert eigen._fold_tail(plans[:3], 4) == plans[:3]
+    assert eigen._fold_tail(plans[:2], 1) == plans[:1]
 
 
 def test_concurrent_slices_need_a_batched_factor():

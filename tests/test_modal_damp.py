@@ -252,8 +252,9 @@ def test_add_dampers_degenerate_eigenvalues_nonsymmetric():
     assert np.abs(lam[::2] - lam[1::2]).max() < 1e-8 * np.abs(lam).max()     # every eigenvalue double
     C = 0.1 * M + 0.002 * K + 30.0 * Cd.T @ Cd
     h = res.attrs["health"]
-    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"])
+    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"], h["biorth_linked_pairs"])
     assert h["orthogonality_error"] < 1e-10 and 1.0 <= h["eigenvalue_condition_max"] < 1e8
+    assert h["biorth_linked_pairs"] > 0 and h["left_vectors_from"] == "F"   # the sparse correction ran
     assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL
     assert _receptance_error(res, M, C, K) < TOL
 
@@ -285,8 +286,26 @@ def test_add_dampers_nonsymmetric_with_rigid_mode():
     Cd[0, 3] = 1.0
     res = modal.add_dampers(dms, Cd, [20.0])
     C = 0.003 * K + 20.0 * Cd.T @ Cd
+    assert res.attrs["health"]["left_vectors_from"] == "E2"    # the damped rigid mode: F singular
     assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL
     assert _receptance_error(res, M, C, K) < TOL
+
+
+def test_add_dampers_left_vectors_from_F_equal_those_from_E2(monkeypatch):
+    """Non-symmetric: the left state vectors from the block-diagonal ``F^-T (P Lambda)``
+    equal those from the dense ``E2^-T P`` (forced by a zero condition limit)."""
+    K, M = _chain(n=10, nonsym=True)
+    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    Cd, c = _dampers(10)
+    fast = modal.add_dampers(dms, Cd, c)
+    monkeypatch.setattr(modal, "LEFT_FROM_F_MAX_COND", 0.0)
+    dense = modal.add_dampers(dms, Cd, c)
+    hf, hd = fast.attrs["health"], dense.attrs["health"]
+    assert (hf["left_vectors_from"], hd["left_vectors_from"]) == ("F", "E2")
+    assert np.array_equal(fast.eigenvalues, dense.eigenvalues)
+    scale = np.abs(dense.left_shapes).max()
+    assert np.abs(fast.left_shapes - dense.left_shapes).max() < 1e-10 * scale
+    assert hf["orthogonality_error"] < 1e-12 and hf["biorth_linked_pairs"] == 0
 
 
 # --------------------------------------------------------------------------- HDF5, bad input
