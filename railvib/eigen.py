@@ -594,11 +594,14 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
     return plans
 
 
-#: A round takes up to this fraction more than ``concurrent`` slices when they finish
-#: the band, rather than leaving them to a round of their own: on the thesis fixing
-#: (2026-12-18, ARPACK) a last round of 3 slices took 107.3 s, 0.28 s per batched
-#: solve against 0.58 s for 16 slices.
-FOLD_TAIL = 0.25
+#: A round may take up to this fraction more than ``concurrent`` slices when they
+#: finish the band, rather than leaving them to a round of their own: on the thesis
+#: fixing (2026-12-18, ARPACK) a last round of 3 slices took 107.3 s, 0.28 s per
+#: batched solve against 0.58 s for 16 slices. Off (0) by default: each slice holds
+#: about 0.3 GB while its round runs, and the fixing's memory peak (19.67 GB,
+#: 2026-12-18) is in the second class's third round, so 3 more slices there would
+#: pass the 20 GB target.
+FOLD_TAIL = 0.0
 
 
 def _fold_tail(plans: list, concurrent: int, fold: float = FOLD_TAIL) -> list:
@@ -876,8 +879,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         ``factor`` with a ``many(shifts) -> solve_many(items)`` method (``items``: a
         list of ``(slot, b, trans)``, the result a list of solutions). 1: one slice
         after another, each planned from the density measured on the one before.
-        A round that finishes the band takes up to ``(1 + FOLD_TAIL) concurrent``
-        (:func:`_fold_tail`).
+        A round that finishes the band may take up to ``(1 + FOLD_TAIL) concurrent``
+        (:func:`_fold_tail`; off by default).
     counting : callable(lam) -> float, optional
         With ``concurrent > 1``: an estimate of the number of eigenvalues below lam
         (e.g. the unconstrained eigenvalues of a constrained problem, whose

@@ -704,10 +704,11 @@ def test_a_round_takes_the_tail_that_finishes_the_band():
     from railvib import eigen
 
     plans = [(float(i), 10) for i in range(5)]
-    assert eigen._fold_tail(plans, 4) == plans                   # 5 <= 1.25 x 4: one round
-    assert eigen._fold_tail(plans + [(5.0, 10)], 4) == plans[:4]  # 6 slices: 4 now, 2 later
-    assert eigen._fold_tail(plans[:3], 4) == plans[:3]
-    assert eigen._fold_tail(plans[:2], 1) == plans[:1]
+    assert eigen._fold_tail(plans, 4, 0.25) == plans                   # 5 <= 1.25 x 4: one round
+    assert eigen._fold_tail(plans + [(5.0, 10)], 4, 0.25) == plans[:4]  # 6 slices: 4 now, 2 later
+    assert eigen._fold_tail(plans[:3], 4, 0.25) == plans[:3]
+    assert eigen._fold_tail(plans[:2], 1, 0.25) == plans[:1]
+    assert eigen._fold_tail(plans, 4) == plans[:4]                     # the default: no folding
 
 
 def test_concurrent_slices_need_a_batched_factor():
