@@ -1565,6 +1565,10 @@ LEFT_FROM_F_MAX_COND = 1.0e8
 #: solve over the linked pairs, e.g. a degenerate cluster); below it they are the
 #: reported orthogonality error.
 BIORTH_LINK_TOL = 1.0e-12
+#: Above this fraction of linked entries the correction is one dense solve instead
+#: (a synthetic pencil with random dampers, ``python benchmarks/pencil_memory.py
+#: 4000``, linked so many that the sparse LU took 3 times the dense normalisation).
+BIORTH_SPARSE_MAX = 1.0e-3
 
 
 def _left_state_vectors(P: np.ndarray, lam: np.ndarray, F, lu) -> tuple[np.ndarray, str]:
@@ -1612,24 +1616,32 @@ def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LI
     ``tol``: a sparse solve over the linked pairs, not a dense (k x k) one. The
     remaining error ``(I + S_b)^-1 (S - S_b)`` is returned as computed.
 
-    Returns ``Y'``, the orthogonality error ``max |Y'^T E2 X - I|`` and the number of
-    linked (corrected) pairs.
+    ``Y`` and ``Gm`` are overwritten (at the thesis size each is 0.5-1 GB: no copies).
+    Returns ``Y'``, the orthogonality error ``max |Y'^T E2 X - I|`` (None when more than
+    :data:`BIORTH_SPARSE_MAX` of the entries are linked: then ``Y'^T = (I + S)^-1 D^-1
+    Y^T`` by one dense solve and the caller measures the error) and the number of
+    linked (corrected) entries.
     """
     import scipy.sparse.linalg as spla
 
     d = np.diag(Gm).copy()
-    S = Gm / d[:, None]
+    S = Gm
+    S /= d[:, None]
     S[np.diag_indices_from(S)] -= 1.0
-    Y = Y / d
+    Y /= d
     big = np.abs(S) > tol
     n_linked = int(np.count_nonzero(big))
     if not n_linked:
         return Y, float(np.abs(S).max()), 0
-    r, c = np.nonzero(big)
     k = S.shape[0]
+    if n_linked > BIORTH_SPARSE_MAX * k * k:   # not sparse: one dense solve, error measured by the caller
+        S[np.diag_indices_from(S)] += 1.0
+        Y = np.ascontiguousarray(sla.solve(S, Y.T, check_finite=False, overwrite_a=True).T)
+        return Y, None, n_linked
+    r, c = np.nonzero(big)
     Sb = sp.csc_matrix((S[r, c], (r, c)), shape=(k, k))
     fl = spla.splu(sp.csc_matrix(sp.identity(k, dtype=complex, format="csc") + Sb))
-    Y = np.ascontiguousarray(fl.solve(np.ascontiguousarray(Y.T))).T
+    Y = np.ascontiguousarray(fl.solve(np.ascontiguousarray(Y.T)).T)   # row-major, as the shapes step reads it
     S[r, c] = 0.0
     err = float(np.abs(fl.solve(S)).max())
     return Y, err, n_linked
@@ -1712,14 +1724,20 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
         cond = (np.linalg.norm(P, axis=0) * np.linalg.norm(Xk, axis=0)
                 / np.maximum(np.abs(g_diag), np.finfo(float).tiny))
         Y0, left_route = _left_state_vectors(P, lam_k, F, lu)
-        del P
+        del P, lu          # (m x m) factors no longer needed: freed before the products below
         health["left_vectors_from"] = left_route
         E2X = _real_times_complex(E2, Xk)
-        Yk, orth_err, n_linked = _biorthonormalise_left(Y0, Y0.T @ E2X) if idx.size else (Y0, 0.0, 0)
-        del Y0
+        Gm = Y0.T @ E2X
+        Yk, orth_err, n_linked = _biorthonormalise_left(Y0, Gm) if idx.size else (Y0, 0.0, 0)
+        del Y0, Gm
+        if orth_err is None:
+            orth = Yk.T @ E2X
+            orth[np.diag_indices_from(orth)] -= 1.0
+            orth_err = float(np.abs(orth).max())
+            del orth
         health["orthogonality_error"] = orth_err
         health["biorth_linked_pairs"] = n_linked
-    del lu
+    lu = None
     health["eigenvalue_condition_max"] = float(cond.max()) if idx.size else 0.0
     if health["eigenvalue_condition_max"] > 1e10:
         warnings.warn(f"an eigenvalue is ill-conditioned (condition number {health['eigenvalue_condition_max']:.3g}):"
@@ -2058,10 +2076,12 @@ def _shapes_on_rows(S: np.ndarray, SJ: np.ndarray, rows: np.ndarray, entries: np
     """``U_r X`` on the DOFs ``rows`` (``U_r`` the real basis of ``lay`` from the entry
     shapes ``S`` and Jordan shapes ``SJ``), formed in row blocks."""
     out = np.empty((rows.size, X.shape[1]), complex)
+    Xr, Xi = np.ascontiguousarray(X.real), np.ascontiguousarray(X.imag)   # once, not per row block
     for r in range(0, rows.size, chunk):
         rc = rows[r:r + chunk]
-        out[r:r + chunk] = _real_times_complex(lay.real(S[np.ix_(rc, entries)], SJ[rc] if SJ.shape[1] else None,
-                                                        side), X)
+        B = lay.real(S[np.ix_(rc, entries)], SJ[rc] if SJ.shape[1] else None, side)
+        out.real[r:r + chunk] = B @ Xr
+        out.imag[r:r + chunk] = B @ Xi
     return out
 
 

@@ -237,9 +237,13 @@ def test_add_dampers_degenerate_eigenvalues():
     assert _receptance_error(res, M, C, K) < TOL
 
 
-def test_add_dampers_degenerate_eigenvalues_nonsymmetric():
+@pytest.mark.parametrize("dense_correction", [False, True])
+def test_add_dampers_degenerate_eigenvalues_nonsymmetric(dense_correction, monkeypatch):
     """The non-symmetric counterpart: dgeev's left and right vectors of a double eigenvalue
-    are not biorthogonal, so the kept half is biorthonormalised as a whole (y^T (E + D) x = I)."""
+    are not biorthogonal, so the linked pairs are corrected (y^T (E + D) x = I): by a
+    sparse solve, or by one dense solve when many entries are linked (forced here)."""
+    if dense_correction:
+        monkeypatch.setattr(modal, "BIORTH_SPARSE_MAX", 0.0)
     K1, M1 = _chain(n=5, nonsym=True)
     Z = np.zeros_like(K1)
     K, M = np.block([[K1, Z], [Z, K1]]), np.block([[M1, Z], [Z, M1]])
