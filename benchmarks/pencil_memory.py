@@ -82,7 +82,7 @@ def main() -> None:
           f"normalisation {times['normalisation']:.1f} s, peak +{phase['peak']['normalisation'] / unit:.2f} "
           f"m^2 doubles; orthogonality error {health['orthogonality_error']:.2g}, "
           f"left vectors from {health.get('left_vectors_from', 'E2')}, "
-          f"linked entries {health.get('biorth_linked_pairs', '-')} of {k * k}")
+          f"linked entries {health.get('biorth_linked_entries', '-')} of {k * k}")
 
 
 if __name__ == "__main__":

@@ -1562,7 +1562,7 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
 #: are taken from ``F^-T`` (a sparse block-diagonal solve) rather than ``E2^-T``.
 LEFT_FROM_F_MAX_COND = 1.0e8
 #: Off-diagonal entries of the scaled ``Y^T E2 X`` above this are corrected (a sparse
-#: solve over the linked pairs, e.g. a degenerate cluster); below it they are the
+#: solve over the linked entries, e.g. a degenerate cluster); below it they are the
 #: reported orthogonality error.
 BIORTH_LINK_TOL = 1.0e-12
 #: Above this fraction of linked entries the correction is one dense solve instead
@@ -1613,7 +1613,7 @@ def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LI
     ``D = diag(Gm)``. Off-diagonal entries of ``S = D^-1 Gm - I`` above ``tol``
     (degenerate or clustered eigenvalues, whose dgeev vectors are not biorthogonal)
     are removed with ``Y'^T = (I + S_b)^-1 D^-1 Y^T``, ``S_b`` the entries above
-    ``tol``: a sparse solve over the linked pairs, not a dense (k x k) one. The
+    ``tol``: a sparse solve over the linked entries, not a dense (k x k) one. The
     remaining error ``(I + S_b)^-1 (S - S_b)`` is returned as computed.
 
     ``Y`` and ``Gm`` are overwritten (at the thesis size each is 0.5-1 GB: no copies).
@@ -1661,11 +1661,12 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
     ``v`` of ``G``, ``v^H G = lambda v^H``, gives ``y = E2^-T conj(v)``, or the cheaper
     ``lambda F^-T conj(v)``, :func:`_left_state_vectors`), and only the kept half is
     biorthonormalised from ``Y^T E2 X`` (:func:`_biorthonormalise_left`: a diagonal
-    scaling, and a sparse solve over the linked pairs of degenerate clusters), where
+    scaling, and a sparse solve over the linked entries of degenerate clusters), where
     the inverse of the whole m x m complex eigenvector matrix costs about as much as
     ``dgeev`` itself at the thesis size. Only the kept half of the eigenvectors is
-    made complex. Health: ``left_vectors_from``, ``biorth_linked_pairs``. Health: ``eigenvalue_condition_max``, the largest condition number
-    ``|v| |x| / |v^H x|`` of an eigenvalue of ``G``.
+    made complex. Health: ``eigenvalue_condition_max``, the largest condition number
+    ``|v| |x| / |v^H x|`` of an eigenvalue of ``G``; non-symmetric also
+    ``left_vectors_from`` and ``biorth_linked_entries``.
 
     Parameters
     ----------
@@ -1736,8 +1737,8 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
             orth_err = float(np.abs(orth).max())
             del orth
         health["orthogonality_error"] = orth_err
-        health["biorth_linked_pairs"] = n_linked
-    lu = None
+        health["biorth_linked_entries"] = n_linked
+    lu = None          # the symmetric branch's factors (the non-symmetric one freed them above)
     health["eigenvalue_condition_max"] = float(cond.max()) if idx.size else 0.0
     if health["eigenvalue_condition_max"] > 1e10:
         warnings.warn(f"an eigenvalue is ill-conditioned (condition number {health['eigenvalue_condition_max']:.3g}):"

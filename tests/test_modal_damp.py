@@ -256,9 +256,9 @@ def test_add_dampers_degenerate_eigenvalues_nonsymmetric(dense_correction, monke
     assert np.abs(lam[::2] - lam[1::2]).max() < 1e-8 * np.abs(lam).max()     # every eigenvalue double
     C = 0.1 * M + 0.002 * K + 30.0 * Cd.T @ Cd
     h = res.attrs["health"]
-    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"], h["biorth_linked_pairs"])
+    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"], h["biorth_linked_entries"])
     assert h["orthogonality_error"] < 1e-10 and 1.0 <= h["eigenvalue_condition_max"] < 1e8
-    assert h["biorth_linked_pairs"] > 0 and h["left_vectors_from"] == "F"   # the sparse correction ran
+    assert h["biorth_linked_entries"] > 0 and h["left_vectors_from"] == "F"   # the correction ran
     assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL
     assert _receptance_error(res, M, C, K) < TOL
 
@@ -309,7 +309,7 @@ def test_add_dampers_left_vectors_from_F_equal_those_from_E2(monkeypatch):
     assert np.array_equal(fast.eigenvalues, dense.eigenvalues)
     scale = np.abs(dense.left_shapes).max()
     assert np.abs(fast.left_shapes - dense.left_shapes).max() < 1e-10 * scale
-    assert hf["orthogonality_error"] < 1e-12 and hf["biorth_linked_pairs"] == 0
+    assert hf["orthogonality_error"] < 1e-12 and hf["biorth_linked_entries"] == 0
 
 
 # --------------------------------------------------------------------------- HDF5, bad input
