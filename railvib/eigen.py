@@ -604,10 +604,12 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
 FOLD_TAIL = 0.0
 
 
-def _fold_tail(plans: list, concurrent: int, fold: float = FOLD_TAIL) -> list:
+def _fold_tail(plans: list, concurrent: int, fold: float | None = None) -> list:
     """The slices of one round from ``plans`` (all the slices needed to finish the band,
     or more than ``2 concurrent``, in :func:`_plan_round`'s order): all of them if they
-    are at most ``(1 + fold) concurrent``, else the first ``concurrent``."""
+    are at most ``(1 + fold) concurrent``, else the first ``concurrent``. ``fold``
+    defaults to :data:`FOLD_TAIL` as set at the call."""
+    fold = FOLD_TAIL if fold is None else fold
     return plans if len(plans) <= int(concurrent * (1.0 + fold)) else plans[:concurrent]
 
 
