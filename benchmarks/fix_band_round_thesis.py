@@ -14,11 +14,13 @@ Run by hand (not part of the tests)::
     python benchmarks/fix_band_round_thesis.py dump results/ground/g7d704f1827 /tmp/band_inputs.npz
     python benchmarks/fix_band_round_thesis.py round /tmp/band_inputs.npz second schur
 
-Measured 2026-12-18 (idle machine, 2 cores; odd class, 23,273 modes, 1,566 rows):
-dump 2 min 5 s; ``second schur`` 186.8 s (411 batched solves), ``second arpack``
-225.9 s (442), no right/left mismatch in either; ``first schur`` 37.4 s (591), the
-stage log's ARPACK first round 58.2 s. Before ``railvib.modal._GETRS_LOCK``,
-``first schur`` gave wrong eigenvalues on both sides (largest 17,899 and 22,242
+Measured 2026-12-18 (idle machine, 2 cores; odd class, 23,273 modes, 1,566 rows) with
+this script: dump 1 min 41 s; ``first schur`` 24.1 s (591 batched solves), ``first
+arpack`` 46.7 s (562), no right/left mismatch. The 16-slice figures came from the probe
+this script was cleaned up from (the same calls, /tmp/probe/round16.py, not kept):
+``second schur`` 186.8 s (411 batched solves), ``second arpack`` 225.9 s (442), no
+mismatch. Before ``railvib.modal._GETRS_LOCK`` that probe's first slice by
+Krylov-Schur gave wrong eigenvalues on both sides (largest 17,899 and 22,242
 rad^2/s^2 against 25,795).
 """
 

@@ -363,10 +363,14 @@ def _band_slice_modes(n: int, r: int) -> int:
 #: Krylov-Schur (:func:`railvib.eigen._krylov_schur`, numpy, GIL released, so the
 #: concurrent slices' Krylov work runs in parallel; scipy's ARPACK holds the GIL, CPU
 #: / wall 1.03 on one BLAS thread). Measured on the thesis fixing's odd class (23,273
-#: modes, 1,566 rows; its second round's 16 slices of k = 200 solved at once,
-#: ``python benchmarks/fix_band_round_thesis.py round ... second``, 2026-12-18): 186.8 s against 225.9 s
-#: with ARPACK, the same eigenvalues and no right/left mismatch; its first slice
-#: alone 37.4 s against 58.2 s in the stage log. An earlier trial (2026-12-18) had its
+#: modes, 1,566 rows; the problem dumped by benchmarks/fix_band_round_thesis.py,
+#: 2026-12-18): its second round's 16 slices of k = 200 at once 186.8 s against 225.9 s
+#: with ARPACK (the probe that script comes from), the same eigenvalues and no
+#: right/left mismatch; its first slice alone 24.1 s against 46.7 s
+#: (``python benchmarks/fix_band_round_thesis.py round /tmp/band_inputs.npz first
+#: schur|arpack``). In the fixing stage (2026-12-18, 09:27) the class's rounds took
+#: 37.5 + 215.5 + 192.0 + 77.3 s against ARPACK's 58.2 + 255.6 + 238.8 + 107.3 s.
+#: An earlier trial (2026-12-18) had its
 #: slices miss eigenvalues: scipy's getrs is not thread-safe (:data:`_GETRS_LOCK`).
 #: A slice whose right and left runs still disagree is solved again by ARPACK. The
 #: block method (4x cheaper per vector here) failed to converge the first
