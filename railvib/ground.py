@@ -484,13 +484,14 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
 
 def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m: float,
                      nz_cells: int, receivers_xy_m, track_half_width_m: float, mirror_split: bool = True,
-                     dofs: str = "surface", progress=None):
+                     dofs: str = "surface", workers: int = 1, progress=None):
     """Add the Lysmer boundary dampers (Sec. 3.9) and record the receiver and
     track-interface groups on the damped ground. With ``mirror_split`` the even and
     odd modes about y = L_y / 2 are solved apart when that is exact
-    (:func:`y_mirror_classes`; the dampers cover whole faces). ``dofs="surface"``
-    keeps the ground surface z = 0 only (the receivers and the track interface: all
-    that the later stages read), ``"all"`` every DOF of ``dms``."""
+    (:func:`y_mirror_classes`; the dampers cover whole faces), ``workers`` of them at
+    once (:func:`railvib.modal.add_dampers`). ``dofs="surface"`` keeps the ground
+    surface z = 0 only (the receivers and the track interface: all that the later
+    stages read), ``"all"`` every DOF of ``dms``."""
     from railvib import modal
 
     if dofs not in ("surface", "all"):
@@ -510,7 +511,7 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
         keep = np.sort(keep[np.abs(dms.coords[keep, 2]) < 1e-6])
     say(f"absorbing boundary: {c.size} dampers on {dms.n_modes} damped modes"
         + ("" if keep is None else f", result kept on the {keep.size} surface DOFs of {dms.ndof}"))
-    out = modal.add_dampers(dms, c_sel, c, classes=classes, dofs=keep, progress=say)
+    out = modal.add_dampers(dms, c_sel, c, classes=classes, dofs=keep, progress=say, workers=workers)
     recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")
     top = out.group("face_z0")
     top = top[np.abs(out.coords[top, 2]) < 1e-6]

@@ -1562,8 +1562,10 @@ def _symmetric_normalise(X: np.ndarray, E: np.ndarray, tol: float = 1e-6):
     return Xn, max_cluster
 
 
-#: Largest 1-norm condition number of the modal ``F`` for which the left state vectors
-#: are taken from ``F^-T`` (a sparse block-diagonal solve) rather than ``E2^-T``.
+#: Largest 1-norm condition number of the modal ``F`` for which the damped state
+#: problem is solved as ``H = F^-1 E2`` (``F`` block diagonal: O(m^2)) and the left
+#: state vectors are taken from ``F^-T``, rather than as ``G = E2^-1 F`` with ``E2^-T``
+#: (:func:`_pencil_matrix`).
 LEFT_FROM_F_MAX_COND = 1.0e8
 #: Off-diagonal entries of the scaled ``Y^T E2 X`` above this are corrected (a sparse
 #: solve over the linked entries, e.g. a degenerate cluster); below it they are the
@@ -1575,42 +1577,20 @@ BIORTH_LINK_TOL = 1.0e-12
 BIORTH_SPARSE_MAX = 1.0e-3
 
 
-def _left_state_vectors(P: np.ndarray, lam: np.ndarray, F, lu) -> tuple[np.ndarray, str]:
-    """Left state vectors ``Y`` (m, k), ``Y^T E2 = P^T``, from the left eigenvectors
-    ``P`` of ``G = E2^-1 F`` (``P^T G = Lambda P^T``).
-
-    Since ``Y^T F = P^T E2^-1 F = Lambda P^T``, also ``Y = F^-T P Lambda``. With the
-    sparse block-diagonal ``F`` of the modal form (:class:`_StateLayout`) that is a
-    solve with 2 x 2 blocks, O(m k), where ``E2^-T P`` costs two dense triangular
-    solves, 2 m^2 k flops. Used when ``F`` is sparse and its 1-norm condition number
-    is at most :data:`LEFT_FROM_F_MAX_COND` (a Jordan mode at 0 makes it singular);
-    otherwise the LU factors ``lu`` of ``E2`` are used. Returns ``Y`` and the route
-    taken (``"F"`` or ``"E2"``).
-    """
-    import scipy.sparse.linalg as spla
-
-    if sp.issparse(F) and F.shape[0]:
-        Fc = sp.csc_matrix(F)
-        try:
-            fl = spla.splu(sp.csc_matrix(Fc.T))
-            inv_norm = spla.onenormest(spla.LinearOperator(Fc.shape, matvec=lambda v: fl.solve(v, trans="T"),
-                                                           rmatvec=lambda v: fl.solve(v), dtype=float))
-            cond = float(abs(Fc).sum(axis=0).max()) * float(inv_norm)
-        except RuntimeError:       # exactly singular
-            cond = np.inf
-        if np.isfinite(cond) and cond <= LEFT_FROM_F_MAX_COND:
-            B = P * lam
-            Y = np.empty_like(P)
-            Y.real = fl.solve(np.ascontiguousarray(B.real))
-            Y.imag = fl.solve(np.ascontiguousarray(B.imag))
-            return Y, "F"
+def _left_state_vectors(P: np.ndarray, E2) -> np.ndarray:
+    """Left state vectors ``Y = E2^-T P`` (m, k), ``Y^T E2 = P^T``, from the left
+    eigenvectors ``P`` of ``G = E2^-1 F`` (``P^T G = Lambda P^T``): the route when
+    ``F`` is singular or ill-conditioned (:func:`_pencil_matrix`; else ``H = F^-1 E2``
+    is solved and ``Y = F^-T P``). ``E2`` is factored here (its factors are not held
+    through ``dgeev``: at the thesis size they are 1 GB per class)."""
+    lu = sla.lu_factor(E2, check_finite=False)
     Y = np.empty_like(P)
     Y.real = sla.lu_solve(lu, P.real, trans=1, check_finite=False)
     Y.imag = sla.lu_solve(lu, P.imag, trans=1, check_finite=False)
-    return Y, "E2"
+    return Y
 
 
-def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LINK_TOL):
+def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LINK_TOL, chunk: int = 1024):
     """Left vectors ``Y'`` with ``Y'^T E2 X = I`` from ``Gm = Y^T E2 X`` (k, k).
 
     Distinct eigenvalues give an ``Gm`` diagonal to round-off: ``Y' = Y D^-1``,
@@ -1638,16 +1618,23 @@ def _biorthonormalise_left(Y: np.ndarray, Gm: np.ndarray, tol: float = BIORTH_LI
     if not n_linked:
         return Y, float(np.abs(S).max()), 0
     k = S.shape[0]
-    if n_linked > BIORTH_SPARSE_MAX * k * k:   # not sparse: one dense solve, error measured by the caller
+    # Y'^T = (I + S_b)^-1 Y^T, applied to Y's rows in blocks, in place (a row block of Y
+    # is an F-ordered column block of Y^T): no second array of the size of Y
+    if n_linked > BIORTH_SPARSE_MAX * k * k:   # not sparse: one dense LU, error measured by the caller
         S[np.diag_indices_from(S)] += 1.0
-        Y = np.ascontiguousarray(sla.solve(S, Y.T, check_finite=False, overwrite_a=True).T)
+        lu = sla.lu_factor(S, check_finite=False, overwrite_a=True)
+        for r0 in range(0, Y.shape[0], chunk):
+            Y[r0:r0 + chunk] = sla.lu_solve(lu, Y[r0:r0 + chunk].T, check_finite=False).T
         return Y, None, n_linked
     r, c = np.nonzero(big)
     Sb = sp.csc_matrix((S[r, c], (r, c)), shape=(k, k))
     fl = spla.splu(sp.csc_matrix(sp.identity(k, dtype=complex, format="csc") + Sb))
-    Y = np.ascontiguousarray(fl.solve(np.ascontiguousarray(Y.T)).T)   # row-major, as the shapes step reads it
+    for r0 in range(0, Y.shape[0], chunk):
+        Y[r0:r0 + chunk] = fl.solve(np.asfortranarray(Y[r0:r0 + chunk].T)).T
     S[r, c] = 0.0
-    err = float(np.abs(fl.solve(S)).max())
+    err = 0.0
+    for c0 in range(0, k, chunk):
+        err = max(err, float(np.abs(fl.solve(np.asfortranarray(S[:, c0:c0 + chunk]))).max()))
     return Y, err, n_linked
 
 
@@ -1655,15 +1642,17 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
     """Damped modes of the real first-order modal form ``E2 s' = F s + Wr^T f``, in
     modal state coordinates.
 
-    Real ``dgeev`` of ``G = E2^-1 F`` (overdamped eigenvalues come out exactly real,
-    complex ones in exact conjugate pairs); entries with ``Im >= 0`` kept (and
+    Real ``dgeev`` of ``H = F^-1 E2`` (eigenvalues ``1 / lambda``; ``F`` block
+    diagonal, :func:`_pencil_matrix`), or of ``G = E2^-1 F`` when ``F`` is singular or
+    ill-conditioned (overdamped eigenvalues come out exactly real, complex ones in
+    exact conjugate pairs); entries with ``Im lambda >= 0`` kept (and
     ``|lambda| <= w_max`` if given), ordered by ``|lambda|``, normalised with the
     transpose ``y^T E2 x = 1`` (``y = x`` when symmetric, degenerate clusters
     handled by :func:`_symmetric_normalise`).
 
     Non-symmetric: the left vectors come from the same ``dgeev`` call (a left vector
-    ``v`` of ``G``, ``v^H G = lambda v^H``, gives ``y = E2^-T conj(v)``, or the cheaper
-    ``lambda F^-T conj(v)``, :func:`_left_state_vectors`), and only the kept half is
+    ``p`` of ``H`` gives ``y = F^-T p``, a sparse block-diagonal product; one of ``G``
+    gives ``y = E2^-T p``, :func:`_left_state_vectors`), and only the kept half is
     biorthonormalised from ``Y^T E2 X`` (:func:`_biorthonormalise_left`: a diagonal
     scaling, and a sparse solve over the linked entries of degenerate clusters), where
     the inverse of the whole m x m complex eigenvector matrix costs about as much as
@@ -1671,6 +1660,10 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
     made complex. Health: ``eigenvalue_condition_max``, the largest condition number
     ``|v| |x| / |v^H x|`` of an eigenvalue of ``G``; non-symmetric also
     ``left_vectors_from`` and ``biorth_linked_entries``.
+
+    The three steps are also used apart (:func:`add_dampers` solves the classes'
+    ``dgeev`` at once in :func:`_geev_many`): :func:`_pencil_matrix`, :func:`_geev`,
+    :func:`_pencil_vectors`.
 
     Parameters
     ----------
@@ -1688,48 +1681,277 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
         The ``1/sqrt(2)`` of a real eigenvalue's entry in :class:`DampedModalSet` (else 1).
     health : dict
     """
-    health = {}
     t0 = time.perf_counter()
-    lu = sla.lu_factor(E2, check_finite=False)
-    G = sla.lu_solve(lu, F.toarray() if sp.issparse(F) else F, check_finite=False, overwrite_b=True)
-    geev, = sla.get_lapack_funcs(("geev",), (G,))
-    lwork = int(sla.lapack.dgeev_lwork(G.shape[0], compute_vl=int(not sym), compute_vr=1)[0]) if G.size else 1
-    wr, wi, vl, vr, info = geev(G, compute_vl=int(not sym), compute_vr=1, lwork=max(lwork, 1),
-                                overwrite_a=True)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"dgeev failed (info = {info}) on the damped state matrix of size {G.shape[0]}")
+    G, inverted = _pencil_matrix(E2, F)
+    eig = _geev(G, sym)
     del G
     say(f"  dgeev of size {E2.shape[0]} ({'right' if sym else 'right and left'} vectors): "
         f"{time.perf_counter() - t0:.1f} s")
+    return _pencil_vectors(E2, F, sym, eig, inverted, w_max, say)
+
+
+def _sparse_inverse(F):
+    """``F^-1`` (sparse, CSR) of the sparse block-diagonal modal ``F``
+    (:class:`_StateLayout`: blocks of 1 and 2 states) if its 1-norm condition number
+    is at most :data:`LEFT_FROM_F_MAX_COND`, else None (a Jordan mode at 0 makes it
+    singular; a sparse ``F`` with larger blocks is not inverted here). Each block is
+    inverted in closed form: O(m)."""
+    from scipy.sparse import csgraph
+
+    if not sp.issparse(F) or not F.shape[0]:
+        return None
+    Fc = sp.csr_matrix(F)
+    Fc.eliminate_zeros()
+    _, label = csgraph.connected_components(Fc, directed=False)
+    size = np.bincount(label)
+    if size.max() > 2:
+        return None
+    order = np.argsort(label, kind="stable")
+    first = np.concatenate([[0], np.cumsum(size)[:-1]])
+    i = order[first]                                   # each block's first state
+    two = size == 2
+    j = np.where(two, order[np.minimum(first + 1, order.size - 1)], i)
+    a = np.asarray(Fc[i, i]).ravel()
+    b = np.where(two, np.asarray(Fc[i, j]).ravel(), 0.0)
+    c = np.where(two, np.asarray(Fc[j, i]).ravel(), 0.0)
+    d = np.where(two, np.asarray(Fc[j, j]).ravel(), 1.0)
+    det = a * d - b * c
+    if np.any(det == 0.0):
+        return None
+    one = ~two
+    rows = np.concatenate([i[one], i[two], i[two], j[two], j[two]])
+    cols = np.concatenate([i[one], i[two], j[two], i[two], j[two]])
+    vals = np.concatenate([1.0 / a[one], (d / det)[two], (-b / det)[two], (-c / det)[two], (a / det)[two]])
+    Finv = sp.csr_matrix((vals, (rows, cols)), shape=Fc.shape)
+    cond = float(abs(Fc).sum(axis=0).max()) * float(abs(Finv).sum(axis=0).max())
+    if not np.isfinite(cond) or cond > LEFT_FROM_F_MAX_COND:
+        return None
+    return Finv
+
+
+def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> tuple[np.ndarray, bool]:
+    """The standard matrix of the pencil ``F x = lambda E2 x``, Fortran order, written
+    into ``out`` if given (an F-ordered float array, e.g. shared with a forked worker,
+    :func:`_shared_empty`).
+
+    ``H = F^-1 E2`` (eigenvalues ``1 / lambda``, the same right vectors) when ``F`` is
+    sparse and well conditioned (:func:`_sparse_inverse`): ``F`` is block diagonal, so
+    that costs O(m^2), where ``G = E2^-1 F`` costs an LU factorisation and m
+    triangular solves, 2.7 m^3 flops (at the thesis size, m = 11,300, about 50 s per
+    class). Otherwise ``G`` (the LU factors are freed on return). Returns the matrix
+    and whether it is ``H``.
+    """
+    m = E2.shape[0]
+    G = np.empty((m, m), order="F") if out is None else out
+    Finv = _sparse_inverse(F)
+    if Finv is not None:
+        for c in range(0, m, chunk):
+            G[:, c:c + chunk] = Finv @ E2[:, c:c + chunk]
+        return G, True
+    if sp.issparse(F):
+        Fc = F.tocoo()
+        G.fill(0.0)
+        G[Fc.row, Fc.col] = Fc.data
+    else:
+        G[...] = F
+    if m:
+        lu = sla.lu_factor(E2, check_finite=False)
+        X = sla.lu_solve(lu, G, check_finite=False, overwrite_b=True)
+        if not np.shares_memory(X, G):   # (not expected: G is F-ordered float64)
+            G[...] = X
+    return G, False
+
+
+def _geev_lwork(m: int, sym: bool) -> int:
+    return max(int(sla.lapack.dgeev_lwork(m, compute_vl=int(not sym), compute_vr=1)[0]), 1) if m else 1
+
+
+def _geev(G: np.ndarray, sym: bool) -> list:
+    """LAPACK ``dgeev`` of the real (m, m) ``G``, overwritten (F-ordered: in place).
+    Returns the list ``[wr, wi, vl, vr]`` (``vl`` None when ``sym``), which
+    :func:`_pencil_vectors` empties as it uses it."""
+    geev, = sla.get_lapack_funcs(("geev",), (G,))
+    wr, wi, vl, vr, info = geev(G, compute_vl=int(not sym), compute_vr=1, lwork=_geev_lwork(G.shape[0], sym),
+                                overwrite_a=True)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeev failed (info = {info}) on the damped state matrix of size {G.shape[0]}")
+    return [wr, wi, (None if sym else vl), vr]
+
+
+def _shared_empty(shape: tuple, order: str = "F") -> np.ndarray:
+    """An uninitialised float64 array in anonymous shared memory (``MAP_SHARED``): a
+    child forked after its creation writes into the parent's pages."""
+    import mmap
+
+    n = int(np.prod(shape))
+    return np.ndarray(shape, dtype=float, buffer=mmap.mmap(-1, max(8 * n, 8)), order=order)
+
+
+def _geev_child(G: np.ndarray, sym: bool, w_out: np.ndarray, path_vl: str, path_vr: str) -> None:
+    """Forked worker of :func:`_geev_many`: ``dgeev`` of the shared ``G`` on one BLAS
+    thread; ``wr, wi, seconds, status`` into the shared ``w_out`` (status 0: done), the
+    eigenvectors to the ``.npy`` files ``path_vr`` and ``path_vl``."""
+    from threadpoolctl import threadpool_limits
+
     t0 = time.perf_counter()
-    lam = wr + 1j * wi
-    keep = lam.imag >= 0
-    if w_max is not None:
-        keep &= np.abs(lam) <= w_max
-    n_pos, n_neg = int(np.count_nonzero(lam.imag > 0)), int(np.count_nonzero(lam.imag < 0))
+    w_out[3, 0] = 1.0
+    with threadpool_limits(limits=1):
+        wr, wi, vl, vr = _geev(G, sym)
+    np.save(path_vr, vr, allow_pickle=False)
+    del vr
+    if vl is not None:
+        np.save(path_vl, vl, allow_pickle=False)
+    del vl
+    w_out[0], w_out[1] = wr, wi
+    w_out[2, 0] = time.perf_counter() - t0
+    w_out[3, 0] = 0.0
+
+
+class _SpilledEig:
+    """A worker's ``dgeev`` result: eigenvalues in memory, eigenvectors in ``.npy``
+    files until :meth:`load` (which deletes the files)."""
+
+    def __init__(self, wr: np.ndarray, wi: np.ndarray, path_vl: str | None, path_vr: str):
+        self.wr, self.wi, self.path_vl, self.path_vr = wr, wi, path_vl, path_vr
+
+    def load(self) -> list:
+        import os
+
+        out = [self.wr, self.wi, None, None]
+        for j, path in ((2, self.path_vl), (3, self.path_vr)):
+            if path is not None:
+                out[j] = np.load(path, allow_pickle=False)
+                os.remove(path)
+        return out
+
+
+def _geev_many(Gs: list, sym: bool, workers: int = 1, say=lambda line: None, spill_dir: str | None = None) -> list:
+    """:func:`_geev` of each matrix of ``Gs``, ``workers`` at a time.
+
+    With ``workers > 1`` the matrices must be in shared memory (:func:`_shared_empty`,
+    F-ordered); each wave solves its first matrix in this process and the others in
+    forked processes, each on one BLAS thread (``dgeev`` holds the GIL, and its two-
+    thread speed-up is well below 2: ``python benchmarks/dampers_classes.py 1500``).
+    A worker's eigenvectors are written to ``.npy`` files in ``spill_dir`` (then
+    required), so that they do not occupy memory while the others are used. A wave of
+    one uses all threads. ``Gs`` is emptied (each matrix is overwritten). Returns per
+    matrix, in order, ``[wr, wi, vl, vr]`` or, for a worker's, a :class:`_SpilledEig`.
+    """
+    import mmap
+    import multiprocessing as mp
+    import os
+
+    from threadpoolctl import threadpool_limits
+
+    out = []
+    n_all = len(Gs)
+    while Gs:
+        wave = [Gs.pop(0) for _ in range(min(max(workers, 1), len(Gs)))]
+        t0 = time.perf_counter()
+        if len(wave) == 1:
+            out.append(_geev(wave[0], sym))
+            say(f"  dgeev of size {wave[0].shape[0]} ({'right' if sym else 'right and left'} vectors): "
+                f"{time.perf_counter() - t0:.1f} s")
+            continue
+        if not all(isinstance(G.base, mmap.mmap) and G.flags.f_contiguous for G in wave[1:]):
+            raise ValueError("_geev_many with workers > 1 needs F-ordered matrices in shared memory "
+                             "(_shared_empty); a forked worker's writes to private memory would be lost")
+        if spill_dir is None or not os.path.isdir(spill_dir):
+            raise ValueError(f"_geev_many with workers > 1 needs an existing spill_dir; got {spill_dir!r}")
+        children = []
+        for G in wave[1:]:
+            m = G.shape[0]
+            w = _shared_empty((4, m), order="C")
+            w[3, 0] = -1.0
+            tag = f"{len(out) + len(children) + 1}_{os.getpid()}_{id(G)}"
+            paths = (None if sym else os.path.join(spill_dir, f"vl_{tag}.npy"), os.path.join(spill_dir, f"vr_{tag}.npy"))
+            proc = mp.get_context("fork").Process(target=_geev_child, args=(G, sym, w, *paths), daemon=True)
+            proc.start()
+            children.append((G, w, paths, proc))
+        try:
+            with threadpool_limits(limits=1):
+                first = _geev(wave[0], sym)
+        except BaseException:
+            for *_, proc in children:
+                proc.terminate()
+            raise
+        t_first = time.perf_counter() - t0
+        out.append(first)
+        lines = [f"size {wave[0].shape[0]} {t_first:.1f} s (here)"]
+        for G, w, paths, proc in children:
+            proc.join()
+            if proc.exitcode != 0 or w[3, 0] != 0.0:
+                raise np.linalg.LinAlgError(f"dgeev of size {G.shape[0]} failed in its worker process "
+                                            f"(exit code {proc.exitcode}; a failed dgeev raises there)")
+            out.append(_SpilledEig(w[0].copy(), w[1].copy(), *paths))
+            lines.append(f"size {G.shape[0]} {w[2, 0]:.1f} s (worker)")
+        del wave, children, G
+        say(f"  dgeev ({'right' if sym else 'right and left'} vectors) of {len(lines)} of {n_all} matrices at once, "
+            f"one BLAS thread each: {', '.join(lines)}; {time.perf_counter() - t0:.1f} s in all")
+    return out
+
+
+def _pencil_vectors(E2, F, sym: bool, eig: list, inverted: bool = False, w_max: float | None = None,
+                    say=lambda line: None):
+    """The eigenvalues and normalised state vectors of :func:`_pencil_modes` from
+    ``eig = [wr, wi, vl, vr]`` (:func:`_geev`) of ``G = E2^-1 F`` or, if
+    ``inverted``, of ``H = F^-1 E2`` (eigenvalues ``mu = 1 / lambda``: a pair's
+    ``Im mu > 0`` entry gives ``lambda = 1 / conj(mu)`` with the conjugate vectors).
+    The list is emptied, so that ``vl`` and ``vr`` (1 GB each at the thesis size) are
+    freed as they are used."""
+    health = {}
+    wr, wi, vl, vr = eig
+    eig.clear()
+    t0 = time.perf_counter()
+    mu = wr + 1j * wi
+    n_pos, n_neg = int(np.count_nonzero(mu.imag > 0)), int(np.count_nonzero(mu.imag < 0))
     if n_pos != n_neg:  # cannot happen with dgeev on a real matrix
         warnings.warn(f"unpaired complex eigenvalues ({n_pos} vs {n_neg})", SpectrumWarning, stacklevel=3)
+    if inverted:
+        if np.any(mu == 0):
+            raise np.linalg.LinAlgError("E2 is singular (an eigenvalue of F^-1 E2 is 0): the damped state "
+                                        "problem has an infinite eigenvalue")
+        lam = 1.0 / np.conj(mu)          # Im lam >= 0 exactly where Im mu >= 0
+    else:
+        lam = mu
+    keep = mu.imag >= 0
+    if w_max is not None:
+        keep &= np.abs(lam) <= w_max
     idx = np.flatnonzero(keep)
     idx = idx[np.argsort(np.abs(lam[idx]), kind="stable")]
     lam_all_max = float(np.abs(lam).max(initial=0.0))
     lam_k = lam[idx]
-    Xk = _complex_eigvecs(lam, vr, idx)
+    Xk = _complex_eigvecs(mu, vr, idx)
     del vr
+    if inverted:
+        np.conj(Xk, out=Xk)
     if sym:
         Xk, max_cluster = _symmetric_normalise(Xk, E2)
         Yk = Xk
         health["max_degenerate_cluster"] = int(max_cluster)
         E2X = _real_times_complex(E2, Xk)
-        # the left vector of G is conj(E2 x) here: |E2 x| |x| / |x^T E2 x|, = |E2 x| |x|
-        cond = np.linalg.norm(E2X, axis=0) * np.linalg.norm(Xk, axis=0)
+        if inverted:   # the left vector of H is conj(F x): |F x| |x| / |x^T F x|, x^T F x = lambda
+            cond = (np.linalg.norm(_real_times_complex(F, Xk), axis=0) * np.linalg.norm(Xk, axis=0)
+                    / np.maximum(np.abs(lam_k), np.finfo(float).tiny))
+        else:          # the left vector of G is conj(E2 x): |E2 x| |x| / |x^T E2 x|, = |E2 x| |x|
+            cond = np.linalg.norm(E2X, axis=0) * np.linalg.norm(Xk, axis=0)
     else:
-        P = np.conj(_complex_eigvecs(lam, vl, idx))      # P^T G = Lambda P^T, so Y = E2^-T P up to scaling
+        P = _complex_eigvecs(mu, vl, idx)
+        if not inverted:
+            np.conj(P, out=P)     # P^T G = Lambda P^T, so Y = E2^-T P up to scaling (H: P^T H = M P^T, Y = F^-T P)
         del vl
-        g_diag = np.einsum("ij,ij->j", P, Xk)             # diag(Y^T E2 X) before scaling
+        g_diag = np.einsum("ij,ij->j", P, Xk)
         cond = (np.linalg.norm(P, axis=0) * np.linalg.norm(Xk, axis=0)
                 / np.maximum(np.abs(g_diag), np.finfo(float).tiny))
-        Y0, left_route = _left_state_vectors(P, lam_k, F, lu)
-        del P, lu          # (m x m) factors no longer needed: freed before the products below
+        if inverted:
+            Finv_T = _sparse_inverse(F).T.tocsr()
+            Y0 = np.empty_like(P)
+            Y0.real = Finv_T @ np.ascontiguousarray(P.real)
+            Y0.imag = Finv_T @ np.ascontiguousarray(P.imag)
+            left_route = "F"
+        else:
+            Y0, left_route = _left_state_vectors(P, E2), "E2"
+        del P
         health["left_vectors_from"] = left_route
         E2X = _real_times_complex(E2, Xk)
         Gm = Y0.T @ E2X
@@ -1742,7 +1964,6 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
             del orth
         health["orthogonality_error"] = orth_err
         health["biorth_linked_entries"] = n_linked
-    lu = None          # the symmetric branch's factors (the non-symmetric one freed them above)
     health["eigenvalue_condition_max"] = float(cond.max()) if idx.size else 0.0
     if health["eigenvalue_condition_max"] > 1e10:
         warnings.warn(f"an eigenvalue is ill-conditioned (condition number {health['eigenvalue_condition_max']:.3g}):"
@@ -1878,7 +2099,8 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
                           jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
 
 
-def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=None) -> DampedModalSet:
+def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=None,
+                workers: int = 1) -> DampedModalSet:
     """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
 
     The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
@@ -1899,7 +2121,9 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
     (rigid) modes, which are first rotated so that untouched combinations separate.
     Touched Jordan modes enter as 2x2 blocks (a damped rigid mode gets eigenvalues
     0 and -c/m). Cost: a dense real eigenproblem of size m = 2 n_touched
-    (:func:`_pencil_modes`), O(m^3) time and about 7 m^2 * 8 bytes; the real bases
+    (:func:`_pencil_modes`; ``H = F^-1 E2`` when ``F`` is well conditioned, no
+    factorisation of ``E2``), O(m^3) time; ``E2``, ``H`` and ``dgeev``'s two m x m
+    eigenvector arrays (4 m^2 * 8 bytes) are held during ``dgeev``. The real bases
     ``U_r``, ``W_r`` are formed only on the damper rows and, in row blocks, on the
     rows kept (``dofs``), never on all DOFs at once.
 
@@ -1924,12 +2148,22 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
         only carried the dampers (e.g. the ground's bottom and far side).
     progress : callable(str), optional
         Receives one line per step of each class (state size, seconds).
+    workers : int, default 1
+        With ``classes``: the classes' dense ``dgeev`` run this many at once, the
+        first in this process and the others in forked processes, one BLAS thread
+        each (:func:`_geev_many`). All the classes' state matrices are formed first
+        (shared memory); what then waits for its class (a worker's eigenvectors, a
+        later class's ``E2``) waits in ``.npy`` files in a temporary directory
+        (``TMPDIR``; about 3 m^2 * 8 bytes per class of state size m), so that the
+        peak stays that of one class at a time. The result is the same to round-off.
 
     Returns
     -------
     DampedModalSet
     """
     _require(dms, DampedModalSet, "dms")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
     C = _as_constraint(C, "C", dms.ndof)
     c = np.asarray(c, dtype=float).reshape(-1)
     if c.size != C.shape[0]:
@@ -1949,12 +2183,44 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
     ref = _DamperRows(dms, C, c)
     say = progress or (lambda line: None)
     parts = []
-    for k, cols in enumerate(groups):
-        if len(groups) > 1:
-            say(f"class {k + 1} of {len(groups)}: {cols.size} modes")
-        parts.append(_dampers_part(dms, ref, cols, rows, jordan=classes is None, say=say))
+    if workers > 1 and len(groups) > 1:   # all state matrices, the dgeev's at once, then each class
+        import tempfile
+
+        # what waits for its class (the workers' eigenvectors, the later classes' E2) waits
+        # on disk: the peak stays that of one class at a time
+        with tempfile.TemporaryDirectory(prefix="railvib-dampers-") as spill:
+            preps = []
+            for k, cols in enumerate(groups):
+                say(f"class {k + 1} of {len(groups)}: {cols.size} modes")
+                preps.append(_dampers_state(dms, ref, cols, jordan=False, shared=True, say=say))
+                if k and preps[k]["E2"] is not None:
+                    path = f"{spill}/E2_{k}.npy"
+                    np.save(path, preps[k]["E2"], allow_pickle=False)
+                    preps[k]["E2"] = path
+            solving = [k for k, p in enumerate(preps) if p["G"] is not None]
+            Gs = [preps[k]["G"] for k in solving]
+            for p in preps:
+                p["G"] = None
+            eigs = dict(zip(solving, _geev_many(Gs, dms.is_symmetric, workers, say=say, spill_dir=spill)))
+            for k in range(len(preps)):
+                say(f"class {k + 1} of {len(groups)}:")
+                eig = eigs.pop(k, None)
+                parts.append(_dampers_modes(dms, preps[k], eig.load() if isinstance(eig, _SpilledEig) else eig,
+                                            rows, say=say))
+                preps[k] = eig = None
+    else:
+        for k, cols in enumerate(groups):
+            if len(groups) > 1:
+                say(f"class {k + 1} of {len(groups)}: {cols.size} modes")
+            prep = _dampers_state(dms, ref, cols, jordan=classes is None, say=say)
+            G, prep["G"] = prep["G"], None
+            eig = None if G is None else _geev_many([G], dms.is_symmetric, say=say)[0]
+            del G
+            parts.append(_dampers_modes(dms, prep, eig, rows, say=say))
+            del prep, eig
     health = parts[0]["health"] if classes is None else _merge_class_health(
         {int(lab): p["health"] for lab, p in zip(np.unique(labels), parts)})
+    health["dgeev_at_once"] = int(min(workers, len(groups)))
     return _assemble_dampers(dms, parts, rows, C, c, health, n_classes=None if classes is None else len(parts))
 
 
@@ -2001,10 +2267,12 @@ class _DamperRows:
         return self.sq * _matmul(self.C_sub, X[np.ix_(self.dof, cols)])
 
 
-def _dampers_part(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, rows: np.ndarray, jordan: bool,
-                  say=lambda line: None) -> dict:
+def _dampers_state(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, jordan: bool, shared: bool = False,
+                   say=lambda line: None) -> dict:
     """The dampers on the entries ``cols`` of ``dms`` (and its Jordan modes if ``jordan``):
-    new eigenvalues and shapes on ``rows``, the untouched entries, the Jordan split."""
+    the touched/untouched split, the Jordan split, the state layout, ``E2`` and
+    ``G = E2^-1 F`` (in shared memory if ``shared``, for :func:`_geev_many`); the
+    eigen-solve and the shapes follow in :func:`_dampers_modes`."""
     sym = dms.is_symmetric
     sq, C = ref.sq, ref.C
     Bu = ref.apply(dms.shapes, cols)
@@ -2045,6 +2313,8 @@ def _dampers_part(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, rows:
     m = lay.m
     health = {"n_dampers": int(sq.size), "modes_in": int(cols.size), "jordan_in": int(dms.n_jordan if jordan else 0),
               "entries_passed_through": int(entries_p.size), "state_size": int(m)}
+    prep = {"lay": lay, "entries_t": entries_t, "JU_t": JU_t, "JW_t": JW_t, "E2": None, "G": None,
+            "health": health}
     if m:
         t0 = time.perf_counter()
         Bur = lay.real(Bu, sq * _matmul(C, JU_t) if Js_t.size else None, "u")
@@ -2054,26 +2324,50 @@ def _dampers_part(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, rows:
         del Bur, Bwr
         Ec = lay.E.tocoo()
         E2[Ec.row, Ec.col] += Ec.data
-        say(f"  state matrix of size {m} ({entries_t.size} touched entries, {entries_p.size} passed through): "
-            f"{time.perf_counter() - t0:.1f} s")
-        lam_k, Xk, Yk, fac, h_pencil = _pencil_modes(E2, lay.F, sym, say=say)
+        prep["E2"] = E2
+        prep["G"], prep["inverted"] = _pencil_matrix(E2, lay.F, out=_shared_empty((m, m)) if shared else None)
+        say(f"  state matrix of size {m} ({entries_t.size} touched entries, {entries_p.size} passed through) "
+            f"and {'F^-1 E2' if prep['inverted'] else 'E2^-1 F'}: {time.perf_counter() - t0:.1f} s")
+    else:
+        health["orthogonality_error"] = 0.0
+    JU_p, JW_p = _cat(jU_p), _cat(jW_p)
+    Js_p = np.concatenate(js_p) if js_p else np.zeros(0)
+    health.update(n_jordan=int(Js_p.size), n_jordan_touched=int(Js_t.size))
+    prep.update(passed=entries_p, JU=JU_p, JW=JW_p, Js=Js_p)
+    return prep
+
+
+def _dampers_modes(dms: DampedModalSet, prep: dict, eig: list | None, rows: np.ndarray,
+                   say=lambda line: None) -> dict:
+    """:func:`_dampers_state`'s class finished from its ``dgeev`` ``eig`` (None when no
+    state is touched): new eigenvalues and shapes on ``rows``. ``prep``'s matrices are
+    released."""
+    sym = dms.is_symmetric
+    lay, health = prep["lay"], prep["health"]
+    E2, prep["E2"] = prep["E2"], None
+    if isinstance(E2, str):          # spilled by add_dampers(workers > 1)
+        E2 = np.load(E2, allow_pickle=False)
+    if eig is not None:
+        lam_k, Xk, Yk, fac, h_pencil = _pencil_vectors(E2, lay.F, sym, eig, prep["inverted"], say=say)
         del E2
         health.update(h_pencil)
         t0 = time.perf_counter()
-        U_new = _shapes_on_rows(dms.shapes, JU_t, rows, entries_t, lay, Xk, "u") * fac
-        W_new = None if sym else _shapes_on_rows(dms.left_shapes, JW_t, rows, entries_t, lay, Yk, "w") * fac
+        U_new = _shapes_on_rows(dms.shapes, prep["JU_t"], rows, prep["entries_t"], lay, Xk, "u")
+        U_new *= fac
+        del Xk
+        W_new = None
+        if not sym:
+            W_new = _shapes_on_rows(dms.left_shapes, prep["JW_t"], rows, prep["entries_t"], lay, Yk, "w")
+            W_new *= fac
+        del Yk
         say(f"  shapes on {rows.size} DOFs: {time.perf_counter() - t0:.1f} s")
     else:
         lam_k = np.zeros(0, complex)
         U_new = np.zeros((rows.size, 0), complex)
         W_new = None if sym else np.zeros((rows.size, 0), complex)
-        health["orthogonality_error"] = 0.0
-    JU_p, JW_p = _cat(jU_p), _cat(jW_p)
-    Js_p = np.concatenate(js_p) if js_p else np.zeros(0)
-    health.update(n_jordan=int(Js_p.size), n_jordan_touched=int(Js_t.size),
-                  modes_kept=int(lam_k.size + entries_p.size))
-    return {"lam": lam_k, "U": U_new, "W": W_new, "passed": entries_p, "JU": JU_p, "JW": JW_p, "Js": Js_p,
-            "health": health}
+    health["modes_kept"] = int(lam_k.size + prep["passed"].size)
+    return {"lam": lam_k, "U": U_new, "W": W_new, "passed": prep["passed"], "JU": prep["JU"], "JW": prep["JW"],
+            "Js": prep["Js"], "health": health}
 
 
 def _shapes_on_rows(S: np.ndarray, SJ: np.ndarray, rows: np.ndarray, entries: np.ndarray, lay: _StateLayout,

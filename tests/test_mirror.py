@@ -146,6 +146,13 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     assert np.abs(s.shapes - a.shapes[top]).max() <= 1e-13 * np.abs(a.shapes).max()
     assert np.abs(s.left_shapes - a.left_shapes[top]).max() <= 1e-13 * np.abs(a.left_shapes).max()
     assert np.array_equal(s.coords, a.coords[top]) and s.group("face_z0").size == top.size
+    # the two classes' dgeev at once (one in a forked worker): the same result
+    w = modal.add_dampers(dms, C, c, classes=classes, dofs=top, workers=2)
+    assert np.abs(w.eigenvalues - s.eigenvalues).max() <= 1e-12 * np.abs(s.eigenvalues).max()
+    assert np.abs(w.shapes - s.shapes).max() <= 1e-9 * np.abs(s.shapes).max()
+    assert np.abs(w.left_shapes - s.left_shapes).max() <= 1e-9 * np.abs(s.left_shapes).max()
+    assert w.attrs["health"]["symmetry_classes"] == s.attrs["health"]["symmetry_classes"]
+    assert (w.attrs["health"]["dgeev_at_once"], s.attrs["health"]["dgeev_at_once"]) == (2, 1)
 
 
 def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):

@@ -295,21 +295,118 @@ def test_add_dampers_nonsymmetric_with_rigid_mode():
     assert _receptance_error(res, M, C, K) < TOL
 
 
-def test_add_dampers_left_vectors_from_F_equal_those_from_E2(monkeypatch):
-    """Non-symmetric: the left state vectors from the block-diagonal ``F^-T (P Lambda)``
-    equal those from the dense ``E2^-T P`` (forced by a zero condition limit)."""
-    K, M = _chain(n=10, nonsym=True)
+@pytest.mark.parametrize("nonsym", [False, True])
+def test_add_dampers_inverse_pencil_equals_the_direct_one(nonsym, monkeypatch):
+    """The state problem solved as ``H = F^-1 E2`` (eigenvalues ``1 / lambda``; left
+    vectors ``F^-T P``) equals it solved as ``G = E2^-1 F`` (left vectors ``E2^-T P``;
+    forced by a zero condition limit), and both the quadratic eigenproblem."""
+    K, M = _chain(n=10, nonsym=nonsym)
     dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
     Cd, c = _dampers(10)
     fast = modal.add_dampers(dms, Cd, c)
     monkeypatch.setattr(modal, "LEFT_FROM_F_MAX_COND", 0.0)
     dense = modal.add_dampers(dms, Cd, c)
     hf, hd = fast.attrs["health"], dense.attrs["health"]
-    assert (hf["left_vectors_from"], hd["left_vectors_from"]) == ("F", "E2")
-    assert np.array_equal(fast.eigenvalues, dense.eigenvalues)
-    scale = np.abs(dense.left_shapes).max()
-    assert np.abs(fast.left_shapes - dense.left_shapes).max() < 1e-10 * scale
-    assert hf["orthogonality_error"] < 1e-12 and hf["biorth_linked_entries"] == 0
+    if nonsym:
+        assert (hf["left_vectors_from"], hd["left_vectors_from"]) == ("F", "E2")
+        assert hf["orthogonality_error"] < 1e-12 and hf["biorth_linked_entries"] == 0
+    assert np.abs(fast.eigenvalues - dense.eigenvalues).max() < 1e-12 * np.abs(dense.eigenvalues).max()
+    assert np.array_equal(fast.eigenvalues.imag == 0, dense.eigenvalues.imag == 0)
+    for res in (fast, dense):
+        C = 0.002 * K + 0.1 * M + Cd.T @ np.diag(c) @ Cd
+        assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL
+        assert _receptance_error(res, M, C, K) < TOL
+    # the same modes: the shapes agree up to each mode's sign
+    sgn = np.sign(np.real(np.sum(np.conj(dense.shapes) * fast.shapes, axis=0)))
+    assert np.abs(fast.shapes - dense.shapes * sgn).max() < 1e-9 * np.abs(dense.shapes).max()
+    if nonsym:
+        assert np.abs(fast.left_shapes - dense.left_shapes * sgn).max() < 1e-9 * np.abs(dense.left_shapes).max()
+
+
+def test_sparse_inverse_of_block_diagonal_modal_F():
+    """``F^-1`` in closed form for 1 x 1 and 2 x 2 blocks in any order; None when a
+    block is singular or larger than 2 (then ``G = E2^-1 F`` is solved instead)."""
+    import scipy.sparse as sp
+
+    F = sp.lil_matrix((7, 7))
+    F[0, 0], F[1, 1], F[1, 4], F[4, 1], F[4, 4], F[2, 2] = 2.0, 3.0, 1.0, -2.0, 5.0, -1.0
+    F[3, 3], F[3, 6], F[6, 3], F[6, 6], F[5, 5] = 1.0, 2.0, 1.0, 0.5, 4.0
+    Finv = modal._sparse_inverse(F.tocsr())
+    assert np.abs(Finv.toarray() @ F.toarray() - np.eye(7)).max() < 1e-15
+    assert Finv.nnz == 11
+    G = F.copy()
+    G[3, 3] = 4.0                        # the block [[4, 2], [1, 0.5]] is singular
+    assert modal._sparse_inverse(G.tocsr()) is None
+    G = F.copy()
+    G[0, 0] = 0.0
+    assert modal._sparse_inverse(G.tocsr()) is None
+    G = F.copy()
+    G[2, 5] = 1.0                        # states 0, 2 and 5 in one block of 3
+    G[5, 0] = 1.0
+    assert modal._sparse_inverse(G.tocsr()) is None
+
+
+@pytest.mark.parametrize("sym", [True, False])
+def test_geev_many_in_worker_processes_equals_one_at_a_time(sym, tmp_path):
+    """``_geev_many`` with 2 workers (the second matrix of each wave in a forked
+    process, on shared memory, its vectors spilled to files) gives the
+    eigen-decompositions of ``_geev`` on copies; a wave of one (the third) runs here."""
+    rng = np.random.default_rng(3)
+    mats = [rng.standard_normal((n, n)) for n in (40, 33, 21)]
+    if sym:
+        mats = [a + a.T for a in mats]
+    ref = [modal._geev(np.asfortranarray(a.copy()), sym) for a in mats]
+    shared = []
+    for a in mats:
+        G = modal._shared_empty(a.shape)
+        G[...] = a
+        shared.append(G)
+    out = modal._geev_many(shared, sym, workers=2, spill_dir=str(tmp_path))
+    assert shared == [] and len(out) == 3
+    assert isinstance(out[1], modal._SpilledEig) and len(list(tmp_path.iterdir())) == (1 if sym else 2)
+    out[1] = out[1].load()
+    assert list(tmp_path.iterdir()) == []                 # the files are removed once read
+    for a, (wr, wi, vl, vr), (wr0, wi0, vl0, vr0) in zip(mats, out, ref):
+        tol = 1e-12 * abs(a).max()
+        assert np.allclose(wr, wr0, rtol=0, atol=tol) and np.allclose(wi, wi0, rtol=0, atol=tol)
+        assert (vl is None) == sym and np.abs(np.abs(vr) - np.abs(vr0)).max() < 1e-9
+        if not sym:
+            assert np.abs(np.abs(vl) - np.abs(vl0)).max() < 1e-9
+        lam = wr + 1j * wi
+        idx = np.flatnonzero(lam.imag >= 0)
+        X = modal._complex_eigvecs(lam, vr, idx)
+        assert np.abs(a @ X - X * lam[idx]).max() < 1e-12 * abs(a).max() * a.shape[0]
+
+
+def test_geev_many_refuses_private_memory_for_workers():
+    mats = [np.asfortranarray(np.eye(3)), np.asfortranarray(np.eye(3))]
+    with pytest.raises(ValueError, match="needs F-ordered matrices in shared memory"):
+        modal._geev_many(mats, False, workers=2, spill_dir=".")
+    mats = [modal._shared_empty((3, 3)), modal._shared_empty((3, 3))]
+    with pytest.raises(ValueError, match="needs an existing spill_dir; got None"):
+        modal._geev_many(mats, False, workers=2)
+
+
+def test_geev_many_reports_a_failed_worker(monkeypatch, tmp_path):
+    """A dgeev that fails in the worker process is an error here, not a silent result."""
+    import os
+
+    parent = os.getpid()
+    real = modal._geev
+
+    def fails_in_child(G, sym):
+        if os.getpid() != parent:
+            raise np.linalg.LinAlgError("dgeev failed (info = 3)")
+        return real(G, sym)
+
+    monkeypatch.setattr(modal, "_geev", fails_in_child)
+    mats = []
+    for n in (10, 12):
+        G = modal._shared_empty((n, n))
+        G[...] = np.random.default_rng(n).standard_normal((n, n))
+        mats.append(G)
+    with pytest.raises(np.linalg.LinAlgError, match="dgeev of size 12 failed in its worker process"):
+        modal._geev_many(mats, False, workers=2, spill_dir=str(tmp_path))
 
 
 # --------------------------------------------------------------------------- HDF5, bad input
@@ -359,6 +456,8 @@ def test_bad_input_raises():
         modal.add_dampers(dms, Cd[:, :7], [1.0, 1.0])
     with pytest.raises(TypeError, match="DampedModalSet"):
         modal.add_dampers(ms, Cd, [1.0, 1.0])
+    with pytest.raises(ValueError, match=r"workers must be an integer >= 1; got 0"):
+        modal.add_dampers(dms, Cd, [1.0, 1.0], workers=0)
     with pytest.raises(ValueError, match="Im >= 0"):
         DampedModalSet(eigenvalues=[-1 - 1j], shapes=np.ones((1, 1)), coords=np.zeros((1, 3)), component=[0])
     with pytest.raises(TypeError, match="damp"):
