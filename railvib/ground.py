@@ -489,7 +489,7 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     track-interface groups on the damped ground. With ``mirror_split`` the even and
     odd modes about y = L_y / 2 are solved apart when that is exact
     (:func:`y_mirror_classes`; the dampers cover whole faces), ``workers`` of them at
-    once (:func:`railvib.modal.add_dampers`). ``dofs="surface"`` keeps the ground
+    once, on one DOF of each mirror pair (:func:`railvib.modal.add_dampers`). ``dofs="surface"`` keeps the ground
     surface z = 0 only (the receivers and the track interface: all that the later
     stages read), ``"all"`` every DOF of ``dms``."""
     from railvib import modal
@@ -511,7 +511,12 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
         keep = np.sort(keep[np.abs(dms.coords[keep, 2]) < 1e-6])
     say(f"absorbing boundary: {c.size} dampers on {dms.n_modes} damped modes"
         + ("" if keep is None else f", result kept on the {keep.size} surface DOFs of {dms.ndof}"))
-    out = modal.add_dampers(dms, c_sel, c, classes=classes, dofs=keep, progress=say, workers=workers)
+    dof_map = None
+    if classes is not None:   # the DOF mirror the classes were found with: half the rows are used
+        ys = dms.coords[:, 1]
+        dof_map = mirror.dof_mirror(dms.coords, dms.component, 1, 0.5 * (float(ys.min()) + float(ys.max())))
+    out = modal.add_dampers(dms, c_sel, c, classes=classes, dofs=keep, progress=say, workers=workers,
+                            mirror=dof_map)
     recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")
     top = out.group("face_z0")
     top = top[np.abs(out.coords[top, 2]) < 1e-6]

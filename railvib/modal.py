@@ -2100,7 +2100,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
 
 
 def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=None,
-                workers: int = 1) -> DampedModalSet:
+                workers: int = 1, mirror=None) -> DampedModalSet:
     """Add viscous dampers from ``C u`` to ground (thesis Sec. 3.9, local absorbing boundary).
 
     The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
@@ -2156,6 +2156,16 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
         later class's ``E2``) waits in ``.npy`` files in a temporary directory
         (``TMPDIR``; about 3 m^2 * 8 bytes per class of state size m), so that the
         peak stays that of one class at a time. The result is the same to round-off.
+    mirror : (perm, sign), optional
+        With ``classes`` of mirror parity (+1 / -1,
+        :func:`railvib.ground.y_mirror_classes`): the DOF mirror
+        (:func:`railvib.mirror.dof_mirror`), under which a class-``p`` shape obeys
+        ``u[perm[d]] = p sign[d] u[d]``. Then one DOF of each mirror pair is used:
+        the damper term of ``E2`` from half the dampers (a pair's counted twice), the
+        shapes formed on half the kept DOFs and mirrored to the others. Needs dampers
+        from single DOFs to ground (selection rows) whose DOFs and coefficients the
+        mirror maps onto themselves, and kept DOFs the mirror maps onto themselves
+        (checked). The result is the same to round-off.
 
     Returns
     -------
@@ -2178,9 +2188,21 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
             raise ValueError(f"classes: a damped set with Jordan (rigid) modes cannot be split by class; got "
                              f"n_jordan = {dms.n_jordan} (pass classes=None)")
         groups = [np.flatnonzero(labels == lab) for lab in np.unique(labels)]
+        lab_of = [int(lab) for lab in np.unique(labels)]
     else:
         groups = [np.arange(dms.n_modes)]
-    ref = _DamperRows(dms, C, c)
+        lab_of = [0]
+    half = None
+    if mirror is not None:
+        if classes is None:
+            raise ValueError("mirror needs classes (the mirror parity of each mode, +1 / -1)")
+        if not set(np.unique(labels).tolist()) <= {-1, 1}:
+            raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels "
+                             f"{np.unique(labels)[:6].tolist()}")
+        half = _MirrorHalf(C, c, rows, mirror, dms.ndof)
+        ref = _DamperRows(dms, half.C, half.c)
+    else:
+        ref = _DamperRows(dms, C, c)
     say = progress or (lambda line: None)
     parts = []
     if workers > 1 and len(groups) > 1:   # all state matrices, the dgeev's at once, then each class
@@ -2206,7 +2228,7 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
                 say(f"class {k + 1} of {len(groups)}:")
                 eig = eigs.pop(k, None)
                 parts.append(_dampers_modes(dms, preps[k], eig.load() if isinstance(eig, _SpilledEig) else eig,
-                                            rows, say=say))
+                                            rows, say=say, mirror=None if half is None else (half, lab_of[k])))
                 preps[k] = eig = None
     else:
         for k, cols in enumerate(groups):
@@ -2216,11 +2238,15 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
             G, prep["G"] = prep["G"], None
             eig = None if G is None else _geev_many([G], dms.is_symmetric, say=say)[0]
             del G
-            parts.append(_dampers_modes(dms, prep, eig, rows, say=say))
+            parts.append(_dampers_modes(dms, prep, eig, rows, say=say,
+                                        mirror=None if half is None else (half, lab_of[k])))
             del prep, eig
     health = parts[0]["health"] if classes is None else _merge_class_health(
         {int(lab): p["health"] for lab, p in zip(np.unique(labels), parts)})
     health["dgeev_at_once"] = int(min(workers, len(groups)))
+    if half is not None:
+        health["mirror_half_dampers"] = int(half.C.shape[0])
+        health["mirror_half_rows"] = int(np.count_nonzero(half.row_rep))
     return _assemble_dampers(dms, parts, rows, C, c, health, n_classes=None if classes is None else len(parts))
 
 
@@ -2338,7 +2364,7 @@ def _dampers_state(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, jord
 
 
 def _dampers_modes(dms: DampedModalSet, prep: dict, eig: list | None, rows: np.ndarray,
-                   say=lambda line: None) -> dict:
+                   say=lambda line: None, mirror=None) -> dict:
     """:func:`_dampers_state`'s class finished from its ``dgeev`` ``eig`` (None when no
     state is touched): new eigenvalues and shapes on ``rows``. ``prep``'s matrices are
     released."""
@@ -2352,15 +2378,17 @@ def _dampers_modes(dms: DampedModalSet, prep: dict, eig: list | None, rows: np.n
         del E2
         health.update(h_pencil)
         t0 = time.perf_counter()
-        U_new = _shapes_on_rows(dms.shapes, prep["JU_t"], rows, prep["entries_t"], lay, Xk, "u")
+        fill = None if mirror is None else mirror[0].fill(rows, mirror[1])
+        U_new = _shapes_on_rows(dms.shapes, prep["JU_t"], rows, prep["entries_t"], lay, Xk, "u", fill=fill)
         U_new *= fac
         del Xk
         W_new = None
         if not sym:
-            W_new = _shapes_on_rows(dms.left_shapes, prep["JW_t"], rows, prep["entries_t"], lay, Yk, "w")
+            W_new = _shapes_on_rows(dms.left_shapes, prep["JW_t"], rows, prep["entries_t"], lay, Yk, "w", fill=fill)
             W_new *= fac
         del Yk
-        say(f"  shapes on {rows.size} DOFs: {time.perf_counter() - t0:.1f} s")
+        say(f"  shapes on {rows.size} DOFs{'' if fill is None else f' ({fill[0].size} formed, the rest mirrored)'}: "
+            f"{time.perf_counter() - t0:.1f} s")
     else:
         lam_k = np.zeros(0, complex)
         U_new = np.zeros((rows.size, 0), complex)
@@ -2371,17 +2399,73 @@ def _dampers_modes(dms: DampedModalSet, prep: dict, eig: list | None, rows: np.n
 
 
 def _shapes_on_rows(S: np.ndarray, SJ: np.ndarray, rows: np.ndarray, entries: np.ndarray, lay: _StateLayout,
-                    X: np.ndarray, side: str, chunk: int = 2048) -> np.ndarray:
+                    X: np.ndarray, side: str, chunk: int = 2048, fill=None) -> np.ndarray:
     """``U_r X`` on the DOFs ``rows`` (``U_r`` the real basis of ``lay`` from the entry
-    shapes ``S`` and Jordan shapes ``SJ``), formed in row blocks."""
+    shapes ``S`` and Jordan shapes ``SJ``), formed in row blocks. With ``fill =
+    (formed, other, source, factor)`` (positions in ``rows``, :meth:`_MirrorHalf.fill`)
+    only the rows ``formed`` are formed; ``out[other] = factor * out[source]``."""
     out = np.empty((rows.size, X.shape[1]), complex)
     Xr, Xi = np.ascontiguousarray(X.real), np.ascontiguousarray(X.imag)   # once, not per row block
-    for r in range(0, rows.size, chunk):
-        rc = rows[r:r + chunk]
+    at = np.arange(rows.size) if fill is None else fill[0]
+    for r in range(0, at.size, chunk):
+        pos = at[r:r + chunk]
+        rc = rows[pos]
         B = lay.real(S[np.ix_(rc, entries)], SJ[rc] if SJ.shape[1] else None, side)
-        out.real[r:r + chunk] = B @ Xr
-        out.imag[r:r + chunk] = B @ Xi
+        out.real[pos] = B @ Xr
+        out.imag[pos] = B @ Xi
+    if fill is not None:
+        _, other, source, factor = fill
+        for r in range(0, other.size, chunk):
+            out[other[r:r + chunk]] = factor[r:r + chunk, None] * out[source[r:r + chunk]]
     return out
+
+
+class _MirrorHalf:
+    """The dampers and kept rows of :func:`add_dampers` on one DOF of each mirror pair.
+
+    ``C``, ``c``: the dampers merged per DOF (a DOF's coefficients summed: the same
+    damping matrix ``C^T diag(c) C``), those on a DOF ``d <= perm[d]`` kept, a pair's
+    coefficient doubled (its partner's term equals its own: ``u[perm d] = p sign[d]
+    u[d]``, squared). ``row_rep``: the kept rows formed (``d <= perm[d]``); the others
+    are mirrored from ``row_src`` (positions in the kept rows).
+    """
+
+    def __init__(self, C, c: np.ndarray, rows: np.ndarray, mirror, ndof: int):
+        perm, sign = (np.asarray(a) for a in mirror)
+        if perm.shape != (ndof,) or sign.shape != (ndof,) or not np.array_equal(np.sort(perm), np.arange(ndof)):
+            raise ValueError(f"mirror must be (perm, sign), a permutation of the {ndof} DOFs and their signs")
+        self.perm, self.sign = perm.astype(np.int64), sign.astype(float)
+        Cs = sp.csr_matrix(C)
+        Cs.eliminate_zeros()
+        if np.any(np.diff(Cs.indptr) != 1) or np.any(Cs.data != 1.0):
+            raise ValueError("mirror: the dampers must be selection rows (one DOF to ground per row, entry 1)")
+        dof_all = Cs.indices.astype(np.int64)
+        dof = np.unique(dof_all)
+        c_dof = np.zeros(ndof)
+        np.add.at(c_dof, dof_all, c)
+        pd = self.perm[dof]
+        scale = max(float(c_dof.max(initial=0.0)), np.finfo(float).tiny)
+        if not np.array_equal(np.isin(pd, dof), np.ones(dof.size, bool)) or np.abs(
+                c_dof[pd] - c_dof[dof]).max(initial=0.0) > 1e-12 * scale:
+            raise ValueError("mirror: the dampers' DOFs and coefficients are not mapped onto themselves")
+        rep = dof <= pd
+        d_rep = dof[rep]
+        weight = np.where(d_rep == self.perm[d_rep], 1.0, 2.0)
+        self.C = sp.csr_matrix((np.ones(d_rep.size), (np.arange(d_rep.size), d_rep)), shape=(d_rep.size, ndof))
+        self.c = c_dof[d_rep] * weight
+        pr = self.perm[rows]
+        src = np.searchsorted(rows, pr)
+        if np.any(src >= rows.size) or np.any(rows[np.minimum(src, rows.size - 1)] != pr):
+            raise ValueError("mirror: the kept DOFs (dofs) are not mapped onto themselves")
+        self.row_rep = rows <= pr
+        self.row_src = src
+
+    def fill(self, rows: np.ndarray, parity: int):
+        """``(formed, other, source, factor)`` for :func:`_shapes_on_rows` for a class of
+        mirror parity ``parity``."""
+        formed = np.flatnonzero(self.row_rep)
+        other = np.flatnonzero(~self.row_rep)
+        return formed, other, self.row_src[other], parity * self.sign[rows[other]]
 
 
 def _assemble_dampers(dms: DampedModalSet, parts: list, rows: np.ndarray, C, c, health: dict,

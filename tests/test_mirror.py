@@ -153,6 +153,25 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     assert np.abs(w.left_shapes - s.left_shapes).max() <= 1e-9 * np.abs(s.left_shapes).max()
     assert w.attrs["health"]["symmetry_classes"] == s.attrs["health"]["symmetry_classes"]
     assert (w.attrs["health"]["dgeev_at_once"], s.attrs["health"]["dgeev_at_once"]) == (2, 1)
+    # on one DOF of each mirror pair (half the dampers, half the kept rows, the rest mirrored)
+    ys = dms.coords[:, 1]
+    dof_map = mirror.dof_mirror(dms.coords, dms.component, 1, 0.5 * (ys.min() + ys.max()))
+    h = modal.add_dampers(dms, C, c, classes=classes, dofs=top, mirror=dof_map)
+    assert h.attrs["health"]["mirror_half_rows"] < 0.6 * top.size
+    assert h.attrs["health"]["mirror_half_dampers"] < 0.6 * np.unique(sp.csr_matrix(C).indices).size
+    assert np.abs(h.eigenvalues - s.eigenvalues).max() <= 1e-12 * np.abs(s.eigenvalues).max()
+    sgn = np.sign(np.real(np.sum(np.conj(s.shapes) * h.shapes, axis=0)))     # each mode up to its sign
+    assert np.abs(h.shapes - s.shapes * sgn).max() <= 1e-9 * np.abs(s.shapes).max()
+    assert np.abs(h.left_shapes - s.left_shapes * sgn).max() <= 1e-9 * np.abs(s.left_shapes).max()
+    # bad mirror input is refused before the solve
+    with pytest.raises(ValueError, match="mirror needs classes"):
+        modal.add_dampers(dms, C, c, dofs=top, mirror=dof_map)
+    with pytest.raises(ValueError, match="not mapped onto themselves"):
+        modal.add_dampers(dms, C, c * np.linspace(1.0, 2.0, c.size), classes=classes, dofs=top, mirror=dof_map)
+    with pytest.raises(ValueError, match=r"the kept DOFs \(dofs\) are not mapped onto themselves"):
+        modal.add_dampers(dms, C, c, classes=classes, dofs=top[:-1], mirror=dof_map)
+    with pytest.raises(ValueError, match="selection rows"):
+        modal.add_dampers(dms, 2.0 * C, c, classes=classes, dofs=top, mirror=dof_map)
 
 
 def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):
