@@ -328,6 +328,17 @@ def y_mirror_classes(sets: list, C, weights=None) -> tuple[np.ndarray | None, di
                      "n_odd": int(np.count_nonzero(classes < 0)), "parity_residual": residual}
 
 
+def _mirror_closed(rows: np.ndarray, dof_map) -> bool:
+    """Whether the DOF mirror ``(perm, sign)`` maps the DOFs ``rows`` onto themselves."""
+    return dof_map is not None and bool(np.all(np.isin(dof_map[0][rows], rows)))
+
+
+def _split_rows(keep: np.ndarray, layers: list) -> list:
+    """The concatenated DOFs ``keep`` as each layer's own DOF numbers."""
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    return [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(layers))]
+
+
 def _split_classes(sets, C, weights, split: bool, say):
     if not split:
         return None, {"mirror_split": False, "reason": "disabled"}
@@ -472,8 +483,17 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     C = sp.vstack([C_int, C_fix], format="csr")
     classes, info = _split_classes(layers, C, None, mirror_split, say)
     keep = chain_dofs(layers) if dofs == "chain" else None
+    maps = None
+    if classes is not None:   # the layers' DOF mirrors the classes were found with: half the rows formed
+        ys = np.concatenate([ms.coords[:, 1] for ms in layers])
+        plane = 0.5 * (float(ys.min()) + float(ys.max()))
+        maps = [mirror.dof_mirror(ms.coords, ms.component, 1, plane) for ms in layers]
+        kept = [np.arange(ms.ndof) for ms in layers] if keep is None else _split_rows(keep, layers)
+        if not all(_mirror_closed(r, mp) for r, mp in zip(kept, maps)):
+            say("  shapes formed on all kept rows: the kept DOFs are not mirror-symmetric")
+            maps = None
     ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, dofs=keep,
-                        progress=say)
+                        progress=say, mirror=maps)
     health = dict(ground.attrs.get("health", {}))
     health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]), mirror=info)
     say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}, "
@@ -515,6 +535,9 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     if classes is not None:   # the DOF mirror the classes were found with: half the rows are used
         ys = dms.coords[:, 1]
         dof_map = mirror.dof_mirror(dms.coords, dms.component, 1, 0.5 * (float(ys.min()) + float(ys.max())))
+        if not _mirror_closed(np.arange(dms.ndof) if keep is None else keep, dof_map):
+            say("  shapes formed on all kept rows: the kept DOFs are not mirror-symmetric")
+            dof_map = None
     out = modal.add_dampers(dms, c_sel, c, classes=classes, dofs=keep, progress=say, workers=workers,
                             mirror=dof_map)
     recv, dist = surface_points(out, np.asarray(receivers_xy_m), group="face_z0")

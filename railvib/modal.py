@@ -800,20 +800,45 @@ def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, me
 
 
 def _stacked_shapes(bases: list, rows: list, mode_off: np.ndarray, idx: np.ndarray, Q: np.ndarray,
-                    chunk: int = 2048) -> np.ndarray:
+                    chunk: int = 2048, fill=None) -> np.ndarray:
     """``Phi_stacked[keep, idx] @ Q`` for block-diagonal stacked sets: set i's shapes
     ``bases[i]`` on its kept rows ``rows[i]``, its modes ``mode_off[i]:mode_off[i+1]``.
-    Formed in row blocks; the result is (sum of rows, Q.shape[1])."""
+    Formed in row blocks; the result is (sum of rows, Q.shape[1]). With ``fill`` (per
+    set ``(formed, other, source, factor)``, positions in ``rows[i]``,
+    :func:`_mirror_fill` times the class parity) only the rows ``formed`` are formed
+    and ``out[other] = factor * out[source]``."""
     out = np.empty((sum(r.size for r in rows), Q.shape[1]))
     at = 0
     for i, (base, r) in enumerate(zip(bases, rows)):
         sel = (idx >= mode_off[i]) & (idx < mode_off[i + 1])
         local, Qi = idx[sel] - mode_off[i], Q[sel]
-        for c in range(0, r.size, chunk):
-            rc = r[c:c + chunk]
-            out[at + c:at + c + rc.size] = base[np.ix_(rc, local)] @ Qi if local.size else 0.0
+        pos_all = np.arange(r.size) if fill is None else fill[i][0]
+        for c in range(0, pos_all.size, chunk):
+            pos = pos_all[c:c + chunk]
+            out[at + pos] = base[np.ix_(r[pos], local)] @ Qi if local.size else 0.0
+        if fill is not None:
+            _, other, source, factor = fill[i]
+            for c in range(0, other.size, chunk):
+                out[at + other[c:c + chunk]] = factor[c:c + chunk, None] * out[at + source[c:c + chunk]]
         at += r.size
     return out
+
+
+def _mirror_fill(rows: np.ndarray, mirror, ndof: int, name: str = "mirror"):
+    """``(formed, other, source, sign)`` for the sorted kept DOFs ``rows`` of a set of
+    ``ndof`` DOFs under the DOF mirror ``(perm, sign)``: positions in ``rows`` of the
+    DOFs ``d <= perm[d]`` (formed) and of the others, their mirror images' positions,
+    and ``sign[d]`` of the others (times the class parity it gives their factor)."""
+    perm, sign = (np.asarray(a) for a in mirror)
+    if perm.shape != (ndof,) or sign.shape != (ndof,) or not np.array_equal(np.sort(perm), np.arange(ndof)):
+        raise ValueError(f"{name} must be (perm, sign), a permutation of the {ndof} DOFs and their signs")
+    pr = perm[rows]
+    src = np.searchsorted(rows, pr)
+    if np.any(src >= rows.size) or np.any(rows[np.minimum(src, max(rows.size - 1, 0))] != pr):
+        raise ValueError(f"{name}: the kept DOFs are not mapped onto themselves")
+    rep = rows <= pr
+    other = np.flatnonzero(~rep)
+    return np.flatnonzero(rep), other, src[other], sign[rows[other]].astype(float)
 
 
 def _freq_from_w2(w2: np.ndarray) -> np.ndarray:
@@ -1006,7 +1031,7 @@ def fix(ms: ModalSet, C, f_max: float, *, rank_rtol: float = RANK_RTOL, complex_
 
 def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = None,
          rank_rtol: float = RANK_RTOL, complex_pairs: str = "realify", method: str = "auto",
-         classes=None, dofs=None, progress=None) -> ModalSet:
+         classes=None, dofs=None, progress=None, mirror=None) -> ModalSet:
     """Constrain several modal sets at once: ``C [u_1; u_2; ...] = 0``.
 
     One reduction for what :func:`couple` and :func:`fix` do in steps: with every
@@ -1040,6 +1065,13 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         The concatenated DOFs to keep in the result (sorted, unique); default all.
         The shapes are formed on these rows only, which saves memory when later
         stages read a few faces of a large model.
+    mirror : list of (perm, sign), optional
+        With ``classes`` of mirror parity (+1 / -1): each set's DOF mirror
+        (:func:`railvib.mirror.dof_mirror`, in the set's own DOF numbers), under which a
+        class-``p`` shape obeys ``u[perm[d]] = p sign[d] u[d]``. The shapes are then
+        formed on one kept DOF of each mirror pair and mirrored to the other (each
+        set's kept DOFs must map onto themselves; checked). The result is the same to
+        round-off.
 
     Returns
     -------
@@ -1071,9 +1103,24 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     keep = np.arange(n_total) if dofs is None else dof_subset(dofs, n_total)
     rows = [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(sets))]
 
+    fills = None
+    if mirror is not None:
+        if classes is None or len(mirror) != len(sets):
+            raise ValueError(f"mirror needs classes and one (perm, sign) per set ({len(sets)}); got "
+                             f"{'no classes' if classes is None else f'{len(mirror)} maps'}")
+        lab = _check_classes(classes, omega2.size, "classes")
+        if not set(np.unique(lab).tolist()) <= {-1, 1}:
+            raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels {np.unique(lab)[:6].tolist()}")
+        fills = [_mirror_fill(r, mp, ms.ndof, f"mirror[{i}]") for i, (r, mp, ms) in enumerate(zip(rows, mirror, sets))]
+
     def form(idx, Q, side):
         """Physical shapes on the kept DOFs of the stacked modes ``idx`` times ``Q``."""
-        return _stacked_shapes([ms.shapes if side == "r" else ms.left for ms in sets], rows, mode_off, idx, Q)
+        fill = None
+        if fills is not None and idx.size:
+            parity = int(lab[idx[0]])
+            fill = [(f[0], f[1], f[2], parity * f[3]) for f in fills]
+        return _stacked_shapes([ms.shapes if side == "r" else ms.left for ms in sets], rows, mode_off, idx, Q,
+                               fill=fill)
 
     if classes is None:
         w2, Qr, Ql, health = _constrained_modes(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
@@ -1097,6 +1144,8 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         groups = subset_groups(groups, keep, n_total)
         mass = None if mass is None else mass[keep]
         health["dofs_kept"] = int(keep.size)
+    if fills is not None:
+        health["mirror_rows_formed"] = int(sum(f[0].size for f in fills))
     health.update(modes_in=[int(ms.n_modes) for ms in sets], max_input_freq_hz=tops, symmetric=bool(symmetric))
     attrs = {"provenance": {"operation": "join", "f_max_hz": f_max, "names": names,
                             "n_constraints": int(C.shape[0]), "rank_rtol": rank_rtol,
@@ -2246,7 +2295,7 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
     health["dgeev_at_once"] = int(min(workers, len(groups)))
     if half is not None:
         health["mirror_half_dampers"] = int(half.C.shape[0])
-        health["mirror_half_rows"] = int(np.count_nonzero(half.row_rep))
+        health["mirror_half_rows"] = int(half.row_fill[0].size)
     return _assemble_dampers(dms, parts, rows, C, c, health, n_classes=None if classes is None else len(parts))
 
 
@@ -2426,8 +2475,8 @@ class _MirrorHalf:
     ``C``, ``c``: the dampers merged per DOF (a DOF's coefficients summed: the same
     damping matrix ``C^T diag(c) C``), those on a DOF ``d <= perm[d]`` kept, a pair's
     coefficient doubled (its partner's term equals its own: ``u[perm d] = p sign[d]
-    u[d]``, squared). ``row_rep``: the kept rows formed (``d <= perm[d]``); the others
-    are mirrored from ``row_src`` (positions in the kept rows).
+    u[d]``, squared). ``row_fill``: the kept rows formed (``d <= perm[d]``) and the
+    others' sources, :func:`_mirror_fill`.
     """
 
     def __init__(self, C, c: np.ndarray, rows: np.ndarray, mirror, ndof: int):
@@ -2453,19 +2502,13 @@ class _MirrorHalf:
         weight = np.where(d_rep == self.perm[d_rep], 1.0, 2.0)
         self.C = sp.csr_matrix((np.ones(d_rep.size), (np.arange(d_rep.size), d_rep)), shape=(d_rep.size, ndof))
         self.c = c_dof[d_rep] * weight
-        pr = self.perm[rows]
-        src = np.searchsorted(rows, pr)
-        if np.any(src >= rows.size) or np.any(rows[np.minimum(src, rows.size - 1)] != pr):
-            raise ValueError("mirror: the kept DOFs (dofs) are not mapped onto themselves")
-        self.row_rep = rows <= pr
-        self.row_src = src
+        self.row_fill = _mirror_fill(rows, (self.perm, self.sign), ndof, "mirror")
 
     def fill(self, rows: np.ndarray, parity: int):
         """``(formed, other, source, factor)`` for :func:`_shapes_on_rows` for a class of
         mirror parity ``parity``."""
-        formed = np.flatnonzero(self.row_rep)
-        other = np.flatnonzero(~self.row_rep)
-        return formed, other, self.row_src[other], parity * self.sign[rows[other]]
+        formed, other, source, sign = self.row_fill
+        return formed, other, source, parity * sign
 
 
 def _assemble_dampers(dms: DampedModalSet, parts: list, rows: np.ndarray, C, c, health: dict,

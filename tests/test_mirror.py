@@ -121,6 +121,8 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     p_split, p_whole = _projector(split, X), _projector(whole, X)
     assert np.linalg.norm(p_split - p_whole) < 1e-8 * np.linalg.norm(p_whole)
     h = split.attrs["health"]
+    assert h["mirror_rows_formed"] < 0.6 * split.ndof        # the shapes formed on half the rows, mirrored
+    assert "mirror_rows_formed" not in whole.attrs["health"]
     assert h["constraint_rank"] == whole.attrs["health"]["constraint_rank"]
     assert sum(c["modes_kept"] for c in h["symmetry_classes"].values()) == split.n_modes
     # dampers on the bottom and far side: the damped state problem splits as well
@@ -168,10 +170,20 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
         modal.add_dampers(dms, C, c, dofs=top, mirror=dof_map)
     with pytest.raises(ValueError, match="not mapped onto themselves"):
         modal.add_dampers(dms, C, c * np.linspace(1.0, 2.0, c.size), classes=classes, dofs=top, mirror=dof_map)
-    with pytest.raises(ValueError, match=r"the kept DOFs \(dofs\) are not mapped onto themselves"):
+    with pytest.raises(ValueError, match="mirror: the kept DOFs are not mapped onto themselves"):
         modal.add_dampers(dms, C, c, classes=classes, dofs=top[:-1], mirror=dof_map)
     with pytest.raises(ValueError, match="selection rows"):
         modal.add_dampers(dms, 2.0 * C, c, classes=classes, dofs=top, mirror=dof_map)
+
+
+def test_join_mirror_input_is_checked(layers):
+    C, _ = ground.interface_rows(layers, constraint_spacing_m=LATTICE_M)
+    classes, _ = ground.y_mirror_classes(layers, C)
+    maps = [mirror.dof_mirror(ms.coords, ms.component, 1, SIZE_XY[1] / 2) for ms in layers]
+    with pytest.raises(ValueError, match="mirror needs classes and one"):
+        modal.join(layers, C, 150.0, mirror=maps)
+    with pytest.raises(ValueError, match=r"mirror\[0\]: the kept DOFs are not mapped onto themselves"):
+        modal.join(layers, C, 150.0, classes=classes, mirror=maps, dofs=np.arange(5))
 
 
 def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):
