@@ -33,22 +33,12 @@ import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
 from _record import append_record
+from ground_thesis import _tree_memory_bytes
 from railvib import modal
 
 
 def _tree_pss_bytes(pid: int) -> int:
-    total, todo = 0, [pid]
-    while todo:
-        p = todo.pop()
-        try:
-            with open(f"/proc/{p}/smaps_rollup") as fh:
-                total += next((int(line.split()[1]) for line in fh if line.startswith("Pss:")), 0) * 1024
-            for task in os.listdir(f"/proc/{p}/task"):
-                with open(f"/proc/{p}/task/{task}/children") as fh:
-                    todo += [int(c) for c in fh.read().split()]
-        except (FileNotFoundError, ProcessLookupError):
-            continue
-    return total
+    return _tree_memory_bytes(pid)[1]
 
 
 def _damped_set(k: int, rng) -> tuple:

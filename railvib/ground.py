@@ -509,9 +509,9 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     track-interface groups on the damped ground. With ``mirror_split`` the even and
     odd modes about y = L_y / 2 are solved apart when that is exact
     (:func:`y_mirror_classes`; the dampers cover whole faces), ``workers`` of them at
-    once, on one DOF of each mirror pair (:func:`railvib.modal.add_dampers`). ``dofs="surface"`` keeps the ground
-    surface z = 0 only (the receivers and the track interface: all that the later
-    stages read), ``"all"`` every DOF of ``dms``."""
+    once, on one DOF of each mirror pair (:func:`railvib.modal.add_dampers`).
+    ``dofs="surface"`` keeps the ground surface z = 0 only (the receivers and the
+    track interface: all that the later stages read), ``"all"`` every DOF of ``dms``."""
     from railvib import modal
 
     if dofs not in ("surface", "all"):
