@@ -36,7 +36,8 @@ def main(m: int) -> None:
         best = np.inf
         for _ in range(3):
             t0 = time.perf_counter()
-            M, inverted = modal._pencil_matrix(E2, F)
+            M, Finv = modal._pencil_matrix(E2, F)
+            inverted = Finv is not None
             best = min(best, time.perf_counter() - t0)
             del M
         modal.LEFT_FROM_F_MAX_COND = keep

@@ -299,8 +299,7 @@ def y_mirror_classes(sets: list, C, weights=None) -> tuple[np.ndarray | None, di
     info : dict
         ``{"mirror_split": bool, "reason" or "n_even", "n_odd", "parity_residual"}``.
     """
-    ys = np.concatenate([ms.coords[:, 1] for ms in sets])
-    plane = 0.5 * (float(ys.min()) + float(ys.max()))
+    plane = _y_mirror_plane(sets)
     perms, signs, labels = [], [], []
     residual, offset = 0.0, 0
     for ms in sets:
@@ -326,6 +325,12 @@ def y_mirror_classes(sets: list, C, weights=None) -> tuple[np.ndarray | None, di
     classes = np.concatenate(labels)
     return classes, {"mirror_split": True, "n_even": int(np.count_nonzero(classes > 0)),
                      "n_odd": int(np.count_nonzero(classes < 0)), "parity_residual": residual}
+
+
+def _y_mirror_plane(sets: list) -> float:
+    """y of the mirror plane of :func:`y_mirror_classes`: mid-way between the sets' extreme y, m."""
+    ys = np.concatenate([ms.coords[:, 1] for ms in sets])
+    return 0.5 * (float(ys.min()) + float(ys.max()))
 
 
 def _mirror_closed(rows: np.ndarray, dof_map) -> bool:
@@ -485,8 +490,7 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     keep = chain_dofs(layers) if dofs == "chain" else None
     maps = None
     if classes is not None:   # the layers' DOF mirrors the classes were found with: half the rows formed
-        ys = np.concatenate([ms.coords[:, 1] for ms in layers])
-        plane = 0.5 * (float(ys.min()) + float(ys.max()))
+        plane = _y_mirror_plane(layers)
         maps = [mirror.dof_mirror(ms.coords, ms.component, 1, plane) for ms in layers]
         kept = [np.arange(ms.ndof) for ms in layers] if keep is None else _split_rows(keep, layers)
         if not all(_mirror_closed(r, mp) for r, mp in zip(kept, maps)):
@@ -533,8 +537,7 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
         + ("" if keep is None else f", result kept on the {keep.size} surface DOFs of {dms.ndof}"))
     dof_map = None
     if classes is not None:   # the DOF mirror the classes were found with: half the rows are used
-        ys = dms.coords[:, 1]
-        dof_map = mirror.dof_mirror(dms.coords, dms.component, 1, 0.5 * (float(ys.min()) + float(ys.max())))
+        dof_map = mirror.dof_mirror(dms.coords, dms.component, 1, _y_mirror_plane([dms]))
         if not _mirror_closed(np.arange(dms.ndof) if keep is None else keep, dof_map):
             say("  shapes formed on all kept rows: the kept DOFs are not mirror-symmetric")
             dof_map = None

@@ -824,6 +824,14 @@ def _stacked_shapes(bases: list, rows: list, mode_off: np.ndarray, idx: np.ndarr
     return out
 
 
+def _check_parities(labels: np.ndarray) -> np.ndarray:
+    """``labels`` if all are mirror parities +1 / -1 (what ``mirror=`` needs), else ValueError."""
+    if not set(np.unique(labels).tolist()) <= {-1, 1}:
+        raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels "
+                         f"{np.unique(labels)[:6].tolist()}")
+    return labels
+
+
 def _mirror_fill(rows: np.ndarray, mirror, ndof: int, name: str = "mirror"):
     """``(formed, other, source, sign)`` for the sorted kept DOFs ``rows`` of a set of
     ``ndof`` DOFs under the DOF mirror ``(perm, sign)``: positions in ``rows`` of the
@@ -1108,10 +1116,7 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         if classes is None or len(mirror) != len(sets):
             raise ValueError(f"mirror needs classes and one (perm, sign) per set ({len(sets)}); got "
                              f"{'no classes' if classes is None else f'{len(mirror)} maps'}")
-        lab = _check_classes(classes, omega2.size, "classes")
-        if not set(np.unique(lab).tolist()) <= {-1, 1}:
-            raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels "
-                             f"{np.unique(lab)[:6].tolist()}")
+        lab = _check_parities(_check_classes(classes, omega2.size, "classes"))
         fills = [_mirror_fill(r, mp, ms.ndof, f"mirror[{i}]") for i, (r, mp, ms) in enumerate(zip(rows, mirror, sets))]
 
     def form(idx, Q, side):
@@ -1731,13 +1736,10 @@ def _pencil_modes(E2, F, sym: bool, w_max: float | None = None, say=lambda line:
         The ``1/sqrt(2)`` of a real eigenvalue's entry in :class:`DampedModalSet` (else 1).
     health : dict
     """
-    t0 = time.perf_counter()
-    G, inverted = _pencil_matrix(E2, F)
-    eig = _geev(G, sym)
+    G, Finv = _pencil_matrix(E2, F)
+    eig = _geev_many([G], sym, say=say)[0]
     del G
-    say(f"  dgeev of size {E2.shape[0]} ({'right' if sym else 'right and left'} vectors): "
-        f"{time.perf_counter() - t0:.1f} s")
-    return _pencil_vectors(E2, F, sym, eig, inverted, w_max, say)
+    return _pencil_vectors(E2, F, sym, eig, Finv, w_max, say)
 
 
 def _sparse_inverse(F):
@@ -1779,7 +1781,7 @@ def _sparse_inverse(F):
     return Finv
 
 
-def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> tuple[np.ndarray, bool]:
+def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> tuple:
     """The standard matrix of the pencil ``F x = lambda E2 x``, Fortran order, written
     into ``out`` if given (an F-ordered float array, e.g. shared with a forked worker,
     :func:`_shared_empty`).
@@ -1789,7 +1791,7 @@ def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> t
     that costs O(m^2), where ``G = E2^-1 F`` costs an LU factorisation and m
     triangular solves, 2.7 m^3 flops (``python benchmarks/pencil_matrix.py 8000``:
     1.29 s against 42.17 s on 2 cores at 2.0 GHz). Otherwise ``G`` (the LU factors are
-    freed on return). Returns the matrix and whether it is ``H``.
+    freed on return). Returns the matrix and ``F^-1`` (sparse) if it is ``H``, else None.
     """
     m = E2.shape[0]
     G = np.empty((m, m), order="F") if out is None else out
@@ -1797,7 +1799,7 @@ def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> t
     if Finv is not None:
         for c in range(0, m, chunk):
             G[:, c:c + chunk] = Finv @ E2[:, c:c + chunk]
-        return G, True
+        return G, Finv
     if sp.issparse(F):
         Fc = F.tocoo()
         G.fill(0.0)
@@ -1809,7 +1811,7 @@ def _pencil_matrix(E2, F, out: np.ndarray | None = None, chunk: int = 1024) -> t
         X = sla.lu_solve(lu, G, check_finite=False, overwrite_b=True)
         if not np.shares_memory(X, G):   # (not expected: G is F-ordered float64)
             G[...] = X
-    return G, False
+    return G, None
 
 
 def _geev_lwork(m: int, sym: bool) -> int:
@@ -1942,15 +1944,16 @@ def _geev_many(Gs: list, sym: bool, workers: int = 1, say=lambda line: None, spi
     return out
 
 
-def _pencil_vectors(E2, F, sym: bool, eig: list, inverted: bool = False, w_max: float | None = None,
+def _pencil_vectors(E2, F, sym: bool, eig: list, Finv=None, w_max: float | None = None,
                     say=lambda line: None):
     """The eigenvalues and normalised state vectors of :func:`_pencil_modes` from
-    ``eig = [wr, wi, vl, vr]`` (:func:`_geev`) of ``G = E2^-1 F`` or, if
-    ``inverted``, of ``H = F^-1 E2`` (eigenvalues ``mu = 1 / lambda``: a pair's
+    ``eig = [wr, wi, vl, vr]`` (:func:`_geev`) of ``G = E2^-1 F`` or, if ``Finv``
+    (``F^-1``, sparse, from :func:`_pencil_matrix`) is given, of ``H = F^-1 E2`` (eigenvalues ``mu = 1 / lambda``: a pair's
     ``Im mu > 0`` entry gives ``lambda = 1 / conj(mu)`` with the conjugate vectors).
     The list is emptied, so that ``vl`` and ``vr`` (1 GB each at the thesis size) are
     freed as they are used."""
     health = {}
+    inverted = Finv is not None
     wr, wi, vl, vr = eig
     eig.clear()
     t0 = time.perf_counter()
@@ -1995,7 +1998,7 @@ def _pencil_vectors(E2, F, sym: bool, eig: list, inverted: bool = False, w_max: 
         cond = (np.linalg.norm(P, axis=0) * np.linalg.norm(Xk, axis=0)
                 / np.maximum(np.abs(g_diag), np.finfo(float).tiny))
         if inverted:
-            Finv_T = _sparse_inverse(F).T.tocsr()
+            Finv_T = Finv.T.tocsr()
             Y0 = np.empty_like(P)
             Y0.real = Finv_T @ np.ascontiguousarray(P.real)
             Y0.imag = Finv_T @ np.ascontiguousarray(P.imag)
@@ -2247,9 +2250,7 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
     if mirror is not None:
         if classes is None:
             raise ValueError("mirror needs classes (the mirror parity of each mode, +1 / -1)")
-        if not set(np.unique(labels).tolist()) <= {-1, 1}:
-            raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels "
-                             f"{np.unique(labels)[:6].tolist()}")
+        _check_parities(labels)
         half = _MirrorHalf(C, c, rows, mirror, dms.ndof)
         ref = _DamperRows(dms, half.C, half.c)
     else:
@@ -2391,7 +2392,7 @@ def _dampers_state(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, jord
     health = {"n_dampers": int(sq.size), "modes_in": int(cols.size), "jordan_in": int(dms.n_jordan if jordan else 0),
               "entries_passed_through": int(entries_p.size), "state_size": int(m)}
     prep = {"lay": lay, "entries_t": entries_t, "JU_t": JU_t, "JW_t": JW_t, "E2": None, "G": None,
-            "health": health}
+            "Finv": None, "health": health}
     if m:
         t0 = time.perf_counter()
         Bur = lay.real(Bu, sq * _matmul(C, JU_t) if Js_t.size else None, "u")
@@ -2402,9 +2403,9 @@ def _dampers_state(dms: DampedModalSet, ref: _DamperRows, cols: np.ndarray, jord
         Ec = lay.E.tocoo()
         E2[Ec.row, Ec.col] += Ec.data
         prep["E2"] = E2
-        prep["G"], prep["inverted"] = _pencil_matrix(E2, lay.F, out=_shared_empty((m, m)) if shared else None)
+        prep["G"], prep["Finv"] = _pencil_matrix(E2, lay.F, out=_shared_empty((m, m)) if shared else None)
         say(f"  state matrix of size {m} ({entries_t.size} touched entries, {entries_p.size} passed through) "
-            f"and {'F^-1 E2' if prep['inverted'] else 'E2^-1 F'}: {time.perf_counter() - t0:.1f} s")
+            f"and {'E2^-1 F' if prep['Finv'] is None else 'F^-1 E2'}: {time.perf_counter() - t0:.1f} s")
     else:
         health["orthogonality_error"] = 0.0
     JU_p, JW_p = _cat(jU_p), _cat(jW_p)
@@ -2425,7 +2426,7 @@ def _dampers_modes(dms: DampedModalSet, prep: dict, eig: list | None, rows: np.n
     if isinstance(E2, str):          # spilled by add_dampers(workers > 1)
         E2 = np.load(E2, allow_pickle=False)
     if eig is not None:
-        lam_k, Xk, Yk, fac, h_pencil = _pencil_vectors(E2, lay.F, sym, eig, prep["inverted"], say=say)
+        lam_k, Xk, Yk, fac, h_pencil = _pencil_vectors(E2, lay.F, sym, eig, prep["Finv"], say=say)
         del E2
         health.update(h_pencil)
         t0 = time.perf_counter()
