@@ -594,13 +594,10 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
     return plans
 
 
-#: A round may take up to this fraction more than ``concurrent`` slices when they
-#: finish the band, rather than leaving them to a round of their own: on the thesis
-#: fixing (2026-12-18, ARPACK) a last round of 3 slices took 107.3 s, 0.28 s per
-#: batched solve against 0.58 s for 16 slices. Off (0) by default: each slice holds
-#: about 0.3 GB while its round runs, and the fixing's memory peak (19.67 GB,
-#: 2026-12-18) is in the second class's third round, so 3 more slices there would
-#: pass the 20 GB target.
+#: Default ``fold_tail`` of :func:`sliced_spectrum`: a round may take up to this
+#: fraction more than ``concurrent`` slices when they finish the band, rather than
+#: leaving them to a round of their own. Off (0); the band solver of the fixing sets
+#: its own (:data:`railvib.modal.BAND_FOLD_TAIL`, where its cost is measured).
 FOLD_TAIL = 0.0
 
 
@@ -716,7 +713,7 @@ class _Accepted:
 
 def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
                    krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress,
-                   biorthonormalise: bool = True):
+                   biorthonormalise: bool = True, fold_tail: float | None = None):
     """:func:`sliced_spectrum` with ``concurrent`` slices solved at once (batched solves)."""
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
@@ -735,7 +732,7 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
         else:
             count = _scaled_counting(counting, last) if counting is not None else _density_counting(last, covered)
             plans = _fold_tail(_plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max,
-                                           2 * concurrent + 1, scale), concurrent)
+                                           2 * concurrent + 1, scale), concurrent, fold_tail)
         n_rounds += 1
         solved, figures = _solve_round(factor, n, plans, symmetric=symmetric, krylov=krylov, tol=tol)
         batches += figures["batches"]
@@ -850,7 +847,7 @@ def _plan(covered: float, target: float, density: float, lam0: float, k_max: int
 def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes: int = 400,
                     symmetric: bool = False, krylov: str = "arpack", tol: float = 1e-10,
                     lam_start: float | None = None, concurrent: int = 1, counting=None,
-                    progress=None, biorthonormalise: bool = True) -> BandModes:
+                    progress=None, biorthonormalise: bool = True, fold_tail: float | None = None) -> BandModes:
     """All eigenpairs with ``Re lam <= lam_max`` of an operator with a real band spectrum.
 
     Parameters
@@ -881,8 +878,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         ``factor`` with a ``many(shifts) -> solve_many(items)`` method (``items``: a
         list of ``(slot, b, trans)``, the result a list of solutions). 1: one slice
         after another, each planned from the density measured on the one before.
-        A round that finishes the band may take up to ``(1 + FOLD_TAIL) concurrent``
-        (:func:`_fold_tail`; off by default).
+        A round that finishes the band may take up to ``(1 + fold_tail) concurrent``
+        slices (:func:`_fold_tail`).
     counting : callable(lam) -> float, optional
         With ``concurrent > 1``: an estimate of the number of eigenvalues below lam
         (e.g. the unconstrained eigenvalues of a constrained problem, whose
@@ -894,6 +891,8 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         planned slices is filled by the next round.
     progress : callable(str), optional
         Receives one line per slice (shift, eigenvalues accepted, seconds).
+    fold_tail : float, optional
+        See ``concurrent``; default :data:`FOLD_TAIL` (0: no folding).
     biorthonormalise : bool
         Rescale the left vectors so that ``left^T right = I`` (default). False returns
         them as the slices give them (unit length, ``biorth_error`` None), for a caller
@@ -925,7 +924,7 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
                               krylov=krylov, tol=tol,
                               lam_start=-1e-6 * lam_max if lam_start is None else float(lam_start),
                               concurrent=int(concurrent), counting=counting, progress=progress,
-                              biorthonormalise=biorthonormalise)
+                              biorthonormalise=biorthonormalise, fold_tail=fold_tail)
     t0 = time.perf_counter()
     k_max = min(slice_modes, n - 2)
     sigma, k = (-1e-6 * lam_max if lam_start is None else float(lam_start)), k_max

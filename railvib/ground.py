@@ -344,6 +344,21 @@ def _split_rows(keep: np.ndarray, layers: list) -> list:
     return [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(layers))]
 
 
+def _layer_maps(layers: list, classes, keep, say) -> list | None:
+    """The layers' DOF mirrors the classes were found with, for :func:`railvib.modal.join`'s
+    ``mirror=`` (one row of each mirror pair per class, shapes formed on half the kept
+    DOFs), or None without classes or when the kept DOFs ``keep`` are not mirror-symmetric."""
+    if classes is None:
+        return None
+    plane = _y_mirror_plane(layers)
+    maps = [mirror.dof_mirror(ms.coords, ms.component, 1, plane) for ms in layers]
+    kept = [np.arange(ms.ndof) for ms in layers] if keep is None else _split_rows(keep, layers)
+    if not all(_mirror_closed(r, mp) for r, mp in zip(kept, maps)):
+        say("  mirror not used for rows and shapes: the kept DOFs are not mirror-symmetric")
+        return None
+    return maps
+
+
 def _split_classes(sets, C, weights, split: bool, say):
     if not split:
         return None, {"mirror_split": False, "reason": "disabled"}
@@ -411,7 +426,8 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing
     say(f"coupling {len(layers)} layers: {[ms.n_modes for ms in layers]} modes, interface rows {counts}, "
         f"keeping modes <= {f_max_hz} Hz")
     classes, info = _split_classes(layers, C, None, mirror_split, say)
-    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say)
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say,
+                        mirror=_layer_maps(layers, classes, None, say))
     health = dict(ground.attrs.get("health", {}))
     health["interface_rows"] = counts
     health["mirror"] = info
@@ -488,16 +504,8 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     C = sp.vstack([C_int, C_fix], format="csr")
     classes, info = _split_classes(layers, C, None, mirror_split, say)
     keep = chain_dofs(layers) if dofs == "chain" else None
-    maps = None
-    if classes is not None:   # the layers' DOF mirrors the classes were found with: half the rows formed
-        plane = _y_mirror_plane(layers)
-        maps = [mirror.dof_mirror(ms.coords, ms.component, 1, plane) for ms in layers]
-        kept = [np.arange(ms.ndof) for ms in layers] if keep is None else _split_rows(keep, layers)
-        if not all(_mirror_closed(r, mp) for r, mp in zip(kept, maps)):
-            say("  shapes formed on all kept rows: the kept DOFs are not mirror-symmetric")
-            maps = None
     ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, dofs=keep,
-                        progress=say, mirror=maps)
+                        progress=say, mirror=_layer_maps(layers, classes, keep, say))
     health = dict(ground.attrs.get("health", {}))
     health.update(interface_rows=counts, fixing_rows=int(C_fix.shape[0]), mirror=info)
     say(f"  -> {ground.n_modes} modes, constraint rank {health.get('constraint_rank')}, "

@@ -19,6 +19,8 @@ the component normal to the plane, ``+1`` otherwise.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -106,14 +108,25 @@ def mode_parity(shapes: np.ndarray, perm: np.ndarray, sign: np.ndarray, chunk: i
     return parity, residual
 
 
-def rows_invariant(C, perm: np.ndarray, sign: np.ndarray, weights: np.ndarray | None = None,
-                   rtol: float = 1e-12) -> bool:
-    """Whether the mirror maps the set of rows of ``C`` onto itself (each row up to sign).
+class RowMirror(NamedTuple):
+    """How the mirror maps the rows of a constraint matrix (:func:`row_mirror`).
 
-    Then ``C u = 0`` holds for ``u`` if and only if it holds for ``P u``, so the even
-    and odd parts of a constrained field are constrained separately; with row
-    ``weights`` (e.g. damper coefficients) the weighted rows are compared, so that
-    ``C^T diag(w) C`` commutes with ``P``.
+    Row ``i`` mirrored equals ``sign[i]`` times row ``partner[i]``; ``first[i]`` is the
+    first row equal to row ``i`` up to sign (``i`` itself unless it repeats an earlier
+    row), and ``partner[i]`` is always such a first row.
+    """
+
+    partner: np.ndarray
+    sign: np.ndarray
+    first: np.ndarray
+
+
+def row_mirror(C, perm: np.ndarray, sign: np.ndarray, weights: np.ndarray | None = None,
+               rtol: float = 1e-12) -> RowMirror | None:
+    """The row of ``C`` that the mirror maps each row onto, or None if some row has none.
+
+    Row ``i`` mirrored has the entries ``c_i[d] sign[d]`` at the columns ``perm[d]``.
+    With row ``weights`` (e.g. damper coefficients) the weighted rows are compared.
 
     Parameters
     ----------
@@ -122,30 +135,79 @@ def rows_invariant(C, perm: np.ndarray, sign: np.ndarray, weights: np.ndarray | 
     weights : ndarray (n_rows,), optional
     rtol : float
         Relative tolerance on the entries (rows are compared after rounding).
+
+    Returns
+    -------
+    RowMirror or None
     """
     C = sp.csr_matrix(C)
-    if C.shape[0] == 0:
-        return True
+    n_rows = C.shape[0]
     if weights is not None:
-        C = sp.diags(np.asarray(weights, dtype=float)) @ C
-        C = sp.csr_matrix(C)
+        C = sp.csr_matrix(sp.diags(np.asarray(weights, dtype=float)) @ C)
     C.eliminate_zeros()
     C.sort_indices()
-    scale = float(abs(C).max()) or 1.0
-    q = rtol * scale
+    q = rtol * ((float(abs(C).max()) if C.nnz else 0.0) or 1.0)
 
     def canonical(cols, vals):
+        """The row as a hashable key up to sign, and the sign taken out."""
         order = np.argsort(cols, kind="stable")
         cols, vals = cols[order], vals[order]
-        if vals.size and vals[0] < 0:
-            vals = -vals
-        return tuple(cols.tolist()) + tuple(np.round(vals / q).astype(np.int64).tolist())
+        s = -1.0 if vals.size and vals[0] < 0 else 1.0
+        return tuple(cols.tolist()) + tuple(np.round(s * vals / q).astype(np.int64).tolist()), s
 
-    rows = set()
+    index: dict = {}
+    first = np.empty(n_rows, dtype=np.intp)
+    row_s = np.empty(n_rows)
     mirrored = []
-    for i in range(C.shape[0]):
+    for i in range(n_rows):
         cols = C.indices[C.indptr[i]:C.indptr[i + 1]]
         vals = C.data[C.indptr[i]:C.indptr[i + 1]]
-        rows.add(canonical(cols, vals))
+        key, row_s[i] = canonical(cols, vals)
+        first[i] = index.setdefault(key, i)
         mirrored.append(canonical(perm[cols], vals * sign[cols]))
-    return all(m in rows for m in mirrored)
+    partner = np.empty(n_rows, dtype=np.intp)
+    out_sign = np.empty(n_rows)
+    for i, (key, s) in enumerate(mirrored):
+        j = index.get(key)
+        if j is None:
+            return None
+        partner[i], out_sign[i] = j, s * row_s[j]
+    return RowMirror(partner, out_sign, first)
+
+
+def rows_invariant(C, perm: np.ndarray, sign: np.ndarray, weights: np.ndarray | None = None,
+                   rtol: float = 1e-12) -> bool:
+    """Whether the mirror maps the set of rows of ``C`` onto itself (each row up to sign).
+
+    Then ``C u = 0`` holds for ``u`` if and only if it holds for ``P u``, so the even
+    and odd parts of a constrained field are constrained separately; with row
+    ``weights`` (e.g. damper coefficients) the weighted rows are compared, so that
+    ``C^T diag(w) C`` commutes with ``P``. Arguments as in :func:`row_mirror`.
+    """
+    return row_mirror(C, perm, sign, weights, rtol) is not None
+
+
+def class_rows(rows: RowMirror, parity: int) -> np.ndarray:
+    """The rows of a mirror-invariant ``C`` (:func:`row_mirror`) that constrain the
+    modes of one parity as all its rows do.
+
+    On a field of parity ``p`` (``P u = p u``) row ``i`` mirrored gives
+    ``c_partner u = p sign c_i u``: a row and its mirror image impose the same
+    condition, and a row that is its own mirror image with ``p sign = -1`` vanishes
+    identically. One row of each mirror pair is kept (the one that comes first),
+    rows that repeat an earlier one are dropped, and so are the vanishing rows. At the
+    thesis fixing this halves the rows whose singular value decomposition each class
+    needs (3,140 to 1,570 rows of 23,273 columns, random: 82.7 s against 24.9 s for one
+    decomposition, ``modal._row_basis``, on a 2-core AMD EPYC 2.0 GHz machine).
+
+    Returns
+    -------
+    ndarray of int, ascending
+    """
+    if parity not in (1, -1):
+        raise ValueError(f"parity must be +1 or -1; got {parity!r}")
+    idx = np.arange(rows.partner.size)
+    own = rows.first == idx
+    pair_first = own & (rows.partner > idx)
+    self_kept = own & (rows.partner == idx) & (parity * rows.sign > 0)
+    return np.flatnonzero(pair_first | self_kept)

@@ -63,6 +63,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import h5io
+from railvib.mirror import class_rows, row_mirror
 from railvib._checks import nonnegative, positive
 from railvib.modalset import (ModalSet, check_dof_fields, dof_subset, read_common, subset_dof_fields, subset_groups,
                               write_common)
@@ -394,6 +395,15 @@ BAND_KRYLOV = "schur"
 #: benchmarks/README.md.
 BAND_CONCURRENT = 16
 BAND_SLICE_MODES_CONCURRENT = 200
+#: The band solver's last round may take up to this fraction more than
+#: :data:`BAND_CONCURRENT` slices when they finish the band (``fold_tail`` of
+#: :func:`railvib.eigen.sliced_spectrum`), rather than leaving a round of a few slices.
+#: Off: 3 more slices made a round of 16 32 % longer and took 0.32 GB each
+#: (``python benchmarks/band_round.py 23500 1570 P 200 300 schur``, 2-core AMD EPYC
+#: 2.0 GHz, 2026-12-18: P = 16 332.9 s and 5.59 GB max RSS, P = 19 439.9 s and
+#: 6.55 GB), while the thesis fixing's last round of 3 slices took 64-77 s against
+#: 192-212 s for its round of 16 before it (2026-12-18, a faster machine): about the same.
+BAND_FOLD_TAIL = 0.0
 
 
 def _project_rows_out(X: np.ndarray, R: np.ndarray, chunk: int = 512) -> np.ndarray:
@@ -443,7 +453,7 @@ def _bordered_band(omega2, R_r, R_l, w2_max, k0, symmetric: bool, say=None):
 
     band = eigen.sliced_spectrum(_bordered_factor(omega2, R_r, R_l), n, w2_max, scale, slice_modes=k_max,
                                  symmetric=symmetric, krylov=BAND_KRYLOV, tol=1e-11, lam_start=-0.01 * w2_max,
-                                 concurrent=BAND_CONCURRENT, counting=counting,
+                                 concurrent=BAND_CONCURRENT, counting=counting, fold_tail=BAND_FOLD_TAIL,
                                  progress=(lambda line: say(f"  band solver: {line}")) if say else None,
                                  biorthonormalise=symmetric)
     # the Krylov vectors lie in the constrained space to round-off; make it exact
@@ -740,13 +750,14 @@ def _merge_class_health(per_class: dict) -> dict:
             out[key] = vals[0]
     out["symmetry_classes"] = {str(k): {"modes_in": int(h.get("modes_in", 0)),
                                         "modes_kept": int(h.get("modes_kept", 0)),
+                                        "constraint_rows": h.get("n_constraints"),
                                         "constraint_rank": h.get("constraint_rank")}
                                for k, h in per_class.items()}
     return out
 
 
 def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, method, progress, labels,
-                          form=None):
+                          form=None, rows_of=None):
     """:func:`_constrained_modes` per symmetry class, merged (ascending eigenvalues).
 
     Exact when the constraint rows couple no two classes (their row space is the sum of
@@ -760,14 +771,21 @@ def _constrained_by_class(omega2, S_r, S_l, w2_max, rank_rtol, complex_pairs, me
     solved: the merged bases then never hold the block-sparse n x k modal
     coordinates (2 x 4.3 GB at thesis size, 2026-12-13). Returns ``w2, Qr, Ql,
     health`` with ``Qr``, ``Ql`` merged from ``form``'s outputs.
+
+    ``rows_of(label)``, if given, names the constraint rows that constrain a class as
+    all rows do (e.g. one row of each mirror pair, :func:`railvib.mirror.class_rows`):
+    the class's row basis is then the decomposition of those rows only.
     """
     say = progress or (lambda s: None)
     n = omega2.size
     parts, per_class = [], {}
     for lab in np.unique(labels):
         idx = np.flatnonzero(labels == lab)
-        say(f"symmetry class {lab}: {idx.size} of {n} input modes")
-        w2_c, Qr_c, Ql_c, h_c = _constrained_modes(omega2[idx], S_r[:, idx], None if S_l is None else S_l[:, idx],
+        rows = slice(None) if rows_of is None else rows_of(lab)
+        used = S_r.shape[0] if rows_of is None else rows.size
+        say(f"symmetry class {lab}: {idx.size} of {n} input modes, {used} of {S_r.shape[0]} constraint rows")
+        sub = (lambda S: S[:, idx]) if rows_of is None else (lambda S: S[np.ix_(rows, idx)])
+        w2_c, Qr_c, Ql_c, h_c = _constrained_modes(omega2[idx], sub(S_r), None if S_l is None else sub(S_l),
                                                    w2_max, rank_rtol, complex_pairs, method, progress)
         if form is not None:
             t0 = time.perf_counter()
@@ -1078,8 +1096,11 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         (:func:`railvib.mirror.dof_mirror`, in the set's own DOF numbers), under which a
         class-``p`` shape obeys ``u[perm[d]] = p sign[d] u[d]``. The shapes are then
         formed on one kept DOF of each mirror pair and mirrored to the other (each
-        set's kept DOFs must map onto themselves; checked). The result is the same to
-        round-off.
+        set's kept DOFs must map onto themselves; checked), and each class is
+        constrained by one row of each mirror pair of rows of ``C``
+        (:func:`railvib.mirror.class_rows`; the rows must map onto themselves,
+        checked): a row and its mirror image impose the same condition on a mode of
+        definite parity. The result is the same to round-off.
 
     Returns
     -------
@@ -1111,13 +1132,19 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     keep = np.arange(n_total) if dofs is None else dof_subset(dofs, n_total)
     rows = [keep[(keep >= offsets[i]) & (keep < offsets[i + 1])] - offsets[i] for i in range(len(sets))]
 
-    fills = None
+    fills = rows_of = None
     if mirror is not None:
         if classes is None or len(mirror) != len(sets):
             raise ValueError(f"mirror needs classes and one (perm, sign) per set ({len(sets)}); got "
                              f"{'no classes' if classes is None else f'{len(mirror)} maps'}")
         lab = _check_parities(_check_classes(classes, omega2.size, "classes"))
         fills = [_mirror_fill(r, mp, ms.ndof, f"mirror[{i}]") for i, (r, mp, ms) in enumerate(zip(rows, mirror, sets))]
+        row_map = row_mirror(C, np.concatenate([np.asarray(mp[0]) + off for mp, off in zip(mirror, offsets)]),
+                             np.concatenate([np.asarray(mp[1], dtype=float) for mp in mirror]))
+        if row_map is None:
+            raise ValueError("mirror: the rows of C are not mapped onto themselves (each up to sign), so the "
+                             "classes are not constrained apart")
+        rows_of = lambda parity: class_rows(row_map, int(parity))   # noqa: E731
 
     def form(idx, Q, side):
         """Physical shapes on the kept DOFs of the stacked modes ``idx`` times ``Q``."""
@@ -1137,7 +1164,8 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     else:
         labels = _check_classes(classes, omega2.size, "classes")
         w2, shapes, left, health = _constrained_by_class(omega2, S_r, S_l, (2.0 * np.pi * f_max) ** 2, rank_rtol,
-                                                         complex_pairs, method, progress, labels, form=form)
+                                                         complex_pairs, method, progress, labels, form=form,
+                                                         rows_of=rows_of)
     groups = {}
     for nm, ms, off in zip(names, sets, offsets):
         groups.update({f"{nm}:{k}": v + off for k, v in ms.groups.items()})
@@ -1152,6 +1180,7 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
         health["dofs_kept"] = int(keep.size)
     if fills is not None:
         health["mirror_rows_formed"] = int(sum(f[0].size for f in fills))
+        health["n_constraints"] = int(C.shape[0])       # the classes' figures: the rows each used
     health.update(modes_in=[int(ms.n_modes) for ms in sets], max_input_freq_hz=tops, symmetric=bool(symmetric))
     attrs = {"provenance": {"operation": "join", "f_max_hz": f_max, "names": names,
                             "n_constraints": int(C.shape[0]), "rank_rtol": rank_rtol,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
@@ -71,6 +72,45 @@ def test_rows_invariant_accepts_mirror_closed_row_sets_only():
     assert not mirror.rows_invariant(pair[:1], perm, sign)
 
 
+def test_row_mirror_pairs_rows_and_class_rows_constrain_each_parity_as_all_rows():
+    coords, comp = _points()
+    perm, sign = mirror.dof_mirror(coords, comp, 1, 1.5)
+    n = comp.size
+    half = n // 2
+    y0 = np.flatnonzero((coords[:, 1] == 0.0) & (np.arange(n) < half))
+    ux, uy = int(y0[comp[y0] == 0][0]), int(y0[comp[y0] == 1][0])
+    mid = int(np.flatnonzero((coords[:, 1] == 1.0) & (comp == 0) & (np.arange(n) < half))[0])
+    # rows: u_x at y = 0 and its mirror (y = 3), a coupling row u_y(a) - u_y(b) and its
+    # mirror, the self-mirrored sum u_x(y=1) + u_x(y=2) (even) and difference (odd),
+    # and a repeat of the first row with its sign flipped
+    rows = [{ux: 1.0}, {int(perm[ux]): 1.0}, {uy: 1.0, uy + half: -1.0},
+            {int(perm[uy]): 1.0, int(perm[uy]) + half: -1.0},
+            {mid: 1.0, int(perm[mid]): 1.0}, {mid: 1.0, int(perm[mid]): -1.0}, {ux: -1.0}]
+    C = sp.lil_matrix((len(rows), n))
+    for i, r in enumerate(rows):
+        for j, v in r.items():
+            C[i, j] = v
+    C = C.tocsr()
+    rm = mirror.row_mirror(C, perm, sign)
+    assert rm.partner.tolist() == [1, 0, 3, 2, 4, 5, 1] and rm.first.tolist() == [0, 1, 2, 3, 4, 5, 0]
+    assert rm.sign.tolist() == [1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0]    # u_y flips; the repeat is -row 0
+    assert mirror.class_rows(rm, 1).tolist() == [0, 2, 4]
+    assert mirror.class_rows(rm, -1).tolist() == [0, 2, 5]
+    # on fields of either parity the kept rows impose what all rows do
+    rng = np.random.default_rng(3)
+    v = rng.standard_normal((n, 40))
+    dense = C.toarray()
+    for p in (1, -1):
+        fields = v + p * sign[:, None] * v[perm]           # P u = p u
+        kept = dense[mirror.class_rows(rm, p)]
+        assert np.linalg.matrix_rank(dense @ fields) == np.linalg.matrix_rank(kept @ fields) == kept.shape[0]
+        null = sla.null_space(kept @ fields)
+        assert np.abs(dense @ fields @ null).max() < 1e-12
+    assert mirror.row_mirror(C[:1], perm, sign) is None                  # its mirror image is missing
+    with pytest.raises(ValueError, match="parity must be"):
+        mirror.class_rows(rm, 0)
+
+
 def test_mode_parity_of_even_odd_and_mixed_fields():
     coords, comp = _points()
     perm, sign = mirror.dof_mirror(coords, comp, 1, 1.5)
@@ -124,6 +164,10 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     assert h["mirror_rows_formed"] < 0.6 * split.ndof        # the shapes formed on half the rows, mirrored
     assert "mirror_rows_formed" not in whole.attrs["health"]
     assert h["constraint_rank"] == whole.attrs["health"]["constraint_rank"]
+    # each class constrained by one row of each mirror pair of rows (about half the rows)
+    rows_used = [c["constraint_rows"] for c in h["symmetry_classes"].values()]
+    assert h["n_constraints"] == whole.attrs["health"]["n_constraints"]
+    assert all(r < 0.6 * h["n_constraints"] for r in rows_used), (rows_used, h["n_constraints"])
     assert sum(c["modes_kept"] for c in h["symmetry_classes"].values()) == split.n_modes
     # dampers on the bottom and far side: the damped state problem splits as well
     dms = modal.damp(split, 4e-4)
@@ -176,6 +220,20 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
         modal.add_dampers(dms, 2.0 * C, c, classes=classes, dofs=top, mirror=dof_map)
 
 
+@pytest.mark.filterwarnings("ignore::railvib.modal.SpectrumWarning")   # realified pairs of the free coupling
+def test_mirror_split_coupling_equals_the_unsplit_one(layers):
+    split = ground.couple_layers(layers, f_max_hz=150.0, constraint_spacing_m=LATTICE_M)
+    whole = ground.couple_layers(layers, f_max_hz=150.0, constraint_spacing_m=LATTICE_M, mirror_split=False)
+    h = split.attrs["health"]
+    assert h["mirror"]["mirror_split"] and split.n_modes == whole.n_modes > 20
+    assert h["constraint_rank"] == whole.attrs["health"]["constraint_rank"]
+    assert all(c["constraint_rows"] < 0.6 * h["n_constraints"] for c in h["symmetry_classes"].values())
+    assert np.abs(split.freq_hz - whole.freq_hz).max() < 1e-9 * whole.freq_hz.max()
+    X = np.random.default_rng(1).standard_normal((split.ndof, 4))
+    p_split, p_whole = _projector(split, X), _projector(whole, X)
+    assert np.linalg.norm(p_split - p_whole) < 1e-8 * np.linalg.norm(p_whole)
+
+
 def test_join_mirror_input_is_checked(layers):
     C, _ = ground.interface_rows(layers, constraint_spacing_m=LATTICE_M)
     classes, _ = ground.y_mirror_classes(layers, C)
@@ -184,6 +242,8 @@ def test_join_mirror_input_is_checked(layers):
         modal.join(layers, C, 150.0, mirror=maps)
     with pytest.raises(ValueError, match=r"mirror\[0\]: the kept DOFs are not mapped onto themselves"):
         modal.join(layers, C, 150.0, classes=classes, mirror=maps, dofs=np.arange(5))
+    with pytest.raises(ValueError, match="mirror: the rows of C are not mapped onto themselves"):
+        modal.join(layers, C[1:], 150.0, classes=classes, mirror=maps)
 
 
 def test_mirror_split_is_refused_for_rows_that_break_the_symmetry(layers):

@@ -712,13 +712,12 @@ def test_a_round_takes_the_tail_that_finishes_the_band():
 
 
 def test_a_round_folds_the_tail_when_asked(monkeypatch):
-    """FOLD_TAIL set at run time takes effect: one round fewer, the same band."""
-    from railvib import eigen
+    """BAND_FOLD_TAIL set at run time takes effect: one round fewer, the same band."""
 
     omega2, S_r, S_l = _random_modal_problem(skew=0.05)
     w2_max = (2 * np.pi * 25.0) ** 2
     (w0, Q0, L0, h0), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
-    monkeypatch.setattr(eigen, "FOLD_TAIL", 0.5)
+    monkeypatch.setattr(modal, "BAND_FOLD_TAIL", 0.5)
     (w1, Q1, L1, h1), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
     assert (h0["band_solver_rounds"], h1["band_solver_rounds"]) == (3, 2)    # the last round folded in
     assert h1["band_solver_overlap_mismatch"] == 0
