@@ -149,6 +149,14 @@ def _lu(a: sp.csc_matrix):
 
     Measured on a thesis layer-1 symmetry class (8,892 DOFs): COLAMD gives the least
     fill (10.3 M entries; MMD_AT_PLUS_A 17.3 M, MMD_ATA 13.8 M) and 0.019 s per solve.
+    SuperLU's ``relax``, ``panel_size`` and ``diag_pivot_thresh`` change neither the
+    fill nor the times. Its transposed solve is twice as fast as the plain one (idle
+    2-core AMD EPYC 2.0 GHz, one thread, 2026-12-18: factorisation 9.2 s, plain solve
+    37.2 ms, transposed 18.6 ms, a 2-column plain block 71.5 ms). Solving the right
+    run too by transposed solves, with a second factorisation (of ``a^T``), was
+    measured and not adopted: one slice of k = 300 (557 solves per run) took 49.3 s
+    against 50.4 s, the second factorisation taking most of what the faster solves
+    saved (``python benchmarks/layer_slice.py``).
     """
     lu = spla.splu(sp.csc_matrix(a), permc_spec="COLAMD")
     return (lambda b, trans="N": lu.solve(b, trans=trans)), "superlu"

@@ -4,14 +4,19 @@ The layer eigen-analysis is keyed by its geometry, mesh, material and band, so t
 every study and every stage that needs the same layer reuses one file, and a study
 that only scales a layer's material (Sec. 3.11) reuses the base analysis. Names are
 readable and round-trip exactly: :func:`parse_layer_id` inverts :func:`layer_id`.
+:func:`code_digest` keys a stage by the library code it runs, so that editing a
+comment or a docstring reruns nothing while any change to the code does.
 
 This module is imported while Snakemake parses the workflow: standard library only.
 """
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import re
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 
 def fmt(value: float) -> str:
@@ -80,3 +85,48 @@ def parse_layer_id(text: str) -> LayerSpec:
         raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
     v = [None if g is None else float(g) for g in m.groups()]
     return LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10])
+
+
+def _without_docstrings(tree: ast.AST) -> ast.AST:
+    """``tree`` with the docstrings of its module, classes and functions removed."""
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def code_digest(paths) -> str:
+    """Hash of what the Python sources ``paths`` do, not of how they are written.
+
+    Each file is parsed and its syntax tree, without docstrings, line numbers and
+    comments (which the parser drops), is hashed; so a comment, a docstring, blank
+    lines or a line break inside an expression change nothing, while any change to
+    the code (a constant, a name, a statement) changes the digest. The tree's text
+    (``ast.dump``) may differ between Python versions: a new interpreter may rerun
+    the stages once.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+        Source files, hashed in the order given.
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of the SHA-256 of the trees.
+
+    Raises
+    ------
+    SyntaxError
+        If a file is not valid Python (naming the file).
+    """
+    digest = hashlib.sha256()
+    for path in paths:
+        path = Path(path)
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+        digest.update(path.name.encode() + b"\0")
+        digest.update(ast.dump(_without_docstrings(tree)).encode())
+    return digest.hexdigest()[:16]

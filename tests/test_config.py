@@ -557,3 +557,58 @@ def test_shear_wave_speed():
     assert shear_wave_speed(2.0e8, 0.3, 2000.0) == pytest.approx(196.116, rel=1e-5)
     assert shear_wave_speed(1.0, 0.0, 0.5) == approx(1.0)
     assert math.isclose(shear_wave_speed(150e6, 0.3, 2000.0), 169.84, rel_tol=1e-4)
+
+
+_SOURCE = '''"""Module docstring."""
+
+SCALE = 2.0   # a comment
+
+
+def double(x):
+    """Twice x."""
+    return SCALE * x
+
+
+class Holder:
+    """A class."""
+
+    def value(self):
+        "Its value."
+        return double(
+            1.0)
+'''
+
+
+@pytest.mark.parametrize("edit, changes", [
+    (lambda s: s.replace("# a comment", "# another comment"), False),
+    (lambda s: s.replace('"""Twice x."""', '"""Twice x, in the same unit."""'), False),
+    (lambda s: s.replace('"Its value."', '"""Its value,\n        on two lines."""'), False),
+    (lambda s: s.replace("double(\n            1.0)", "double(1.0)"), False),
+    (lambda s: s.replace("\n\nclass", "\n\n\nclass"), False),
+    (lambda s: s.replace("SCALE = 2.0", "SCALE = 2.5"), True),
+    (lambda s: s.replace("return SCALE * x", "return x * SCALE"), True),
+    (lambda s: s.replace('"""Twice x."""\n', ""), False),
+    (lambda s: s.replace('    def value(self):\n        "Its value."\n        return double(\n            1.0)\n',
+                         '    def value(self):\n        "Its value."\n'), True),
+])
+def test_code_digest_ignores_comments_and_docstrings_only(tmp_path, edit, changes):
+    """Stage code hashes (workflow/rules/common.smk): a comment, docstring or layout
+    edit reruns nothing; any change to what the code does reruns the stage."""
+    from railvib import naming
+
+    path = tmp_path / "mod.py"
+    path.write_text(_SOURCE)
+    before = naming.code_digest([path])
+    edited = edit(_SOURCE)
+    assert edited != _SOURCE
+    path.write_text(edited)
+    assert (naming.code_digest([path]) != before) is changes
+
+
+def test_code_digest_names_a_broken_file(tmp_path):
+    from railvib import naming
+
+    path = tmp_path / "broken.py"
+    path.write_text("def f(:\n    pass\n")
+    with pytest.raises(SyntaxError, match="broken.py"):
+        naming.code_digest([path])

@@ -5,7 +5,8 @@ workflow, then checks with dry runs that
 * nothing reruns when nothing changed,
 * a new Rayleigh beta reruns only damp_ground and later steps,
 * the Young's modulus study reuses the layer eigen-analyses (scaling, Sec. 3.11),
-* a library change reruns the stages that import it,
+* a library change reruns the stages that import it (a docstring or comment edit
+  reruns nothing),
 * a bad config is refused before any job, naming the key.
 """
 import re
@@ -80,13 +81,20 @@ def test_youngs_modulus_study_reuses_layer_eigen(workdir):
 
 
 def test_library_change_reruns_its_stages(workdir):
+    """A code change reruns the stages importing the module; a comment or docstring
+    edit (railvib.naming.code_digest) reruns nothing."""
     lib = workdir / "railvib" / "modal.py"
     original = lib.read_text()
+    assert '"""The constrained band by spectrum slicing' in original
     try:
-        lib.write_text(original + "\n# touched\n")
+        lib.write_text(original.replace('"""The constrained band by spectrum slicing',
+                                        '"""The constrained band (edited) by spectrum slicing') + "\n# touched\n")
+        untouched = _run(workdir, "-n", "--", "ground_reference")
+        lib.write_text(original + "\n_TOUCHED = 1\n")
         jobs = _jobs(_run(workdir, "-n", "--", "ground_reference").stdout)
     finally:
         lib.write_text(original)
+    assert "Nothing to be done" in untouched.stdout + untouched.stderr, untouched.stdout[-2000:]
     assert "layer_eigen" not in jobs
     assert jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1 and jobs.get("scale_layer") == 3, jobs
 

@@ -25,18 +25,21 @@ wildcard_constraints:
     i=r"[1-9][0-9]*",
 
 
+_MODULE_DIGESTS = {}    # each module parsed once per workflow parse
+
+
 def code_hash(*modules):
-    """Content hash of railvib modules a stage depends on.
+    """Hash of the railvib modules a stage depends on (naming.code_digest).
 
     Snakemake's code trigger sees only the rule's script, not the library it imports
     (SNAKEMAKE.md); this hash, passed as a param, reruns a stage whose library code
-    changed.
+    changed. It hashes the modules' syntax trees without docstrings, so editing a
+    comment or a docstring reruns nothing.
     """
-    digest = hashlib.sha256()
     for mod in modules:
-        path = REPO / "railvib" / f"{mod}.py"
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+        if mod not in _MODULE_DIGESTS:
+            _MODULE_DIGESTS[mod] = naming.code_digest([REPO / "railvib" / f"{mod}.py"])
+    return hashlib.sha256(" ".join(_MODULE_DIGESTS[mod] for mod in modules).encode()).hexdigest()[:16]
 
 
 
