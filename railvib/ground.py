@@ -411,14 +411,19 @@ def interface_rows(layers: list[ModalSet], *, constraint_spacing_m: float | None
 
 
 def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing_m: float | None = None,
-                  mirror_split: bool = True, progress=None) -> ModalSet:
+                  mirror_split: bool = True, dofs: str = "all", progress=None) -> ModalSet:
     """The layers coupled at their interfaces (Sec. 3.7, Figure 5-9), modes to ``f_max_hz``.
 
     One reduction of the stacked layer coordinates (:func:`railvib.modal.join`),
     equal to coupling layer by layer with every intermediate mode kept. With
     ``mirror_split`` the even and odd modes about y = L_y / 2 are reduced apart
-    when that is exact (:func:`y_mirror_classes`).
+    when that is exact (:func:`y_mirror_classes`). ``dofs="chain"`` keeps only the
+    surface, far side and bottom (:func:`chain_dofs`), ``"all"`` every stacked layer
+    DOF; with ``"chain"`` the layers need only hold the rows :func:`coupling_dofs`
+    names (at the thesis size the whole layers' shapes alone are 17.6 GB).
     """
+    if dofs not in ("all", "chain"):
+        raise ValueError(f"dofs must be 'all' or 'chain'; got {dofs!r}")
     from railvib import modal
 
     say = progress or (lambda s: None)
@@ -426,8 +431,9 @@ def couple_layers(layers: list[ModalSet], *, f_max_hz: float, constraint_spacing
     say(f"coupling {len(layers)} layers: {[ms.n_modes for ms in layers]} modes, interface rows {counts}, "
         f"keeping modes <= {f_max_hz} Hz")
     classes, info = _split_classes(layers, C, None, mirror_split, say)
-    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, progress=say,
-                        mirror=_layer_maps(layers, classes, None, say))
+    keep = chain_dofs(layers) if dofs == "chain" else None
+    ground = modal.join(layers, C, f_max_hz, names=_layer_names(layers), classes=classes, dofs=keep,
+                        progress=say, mirror=_layer_maps(layers, classes, keep, say))
     health = dict(ground.attrs.get("health", {}))
     health["interface_rows"] = counts
     health["mirror"] = info
@@ -462,12 +468,27 @@ def fixing_dofs(layers: list[ModalSet], *, size_y_m: float, constraint_spacing_m
     corner DOFs are lattice points, and ties are kept), so the result is the same.
     """
     offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
-    C_int, _ = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
-    cols = [sp.csr_matrix(C_int).indices, chain_dofs(layers)]
+    cols = [d + offsets[k] for k, d in enumerate(coupling_dofs(layers, constraint_spacing_m=constraint_spacing_m))]
     for k, ms in enumerate(layers):
         cols.append(fixing_constraints(ms, size_y_m=size_y_m, spacing_m=constraint_spacing_m).indices + offsets[k])
-    used = np.unique(np.concatenate(cols))
-    return [used[(used >= offsets[k]) & (used < offsets[k + 1])] - offsets[k] for k in range(len(layers))]
+    return _per_layer(np.unique(np.concatenate(cols)), offsets)
+
+
+def coupling_dofs(layers: list[ModalSet], *, constraint_spacing_m: float | None = None) -> list[np.ndarray]:
+    """Per layer, the DOFs :func:`couple_layers` with ``dofs="chain"`` reads.
+
+    The DOFs of the interface rows and those of :func:`chain_dofs`; sorted indices into
+    each layer's DOFs. As for :func:`fixing_dofs`, the layers may be read without their
+    modes, and then with their shapes on these rows only; the result is the same.
+    """
+    offsets = np.concatenate([[0], np.cumsum([ms.ndof for ms in layers])]).astype(int)
+    C_int, _ = interface_rows(layers, constraint_spacing_m=constraint_spacing_m)
+    return _per_layer(np.unique(np.concatenate([sp.csr_matrix(C_int).indices, chain_dofs(layers)])), offsets)
+
+
+def _per_layer(used: np.ndarray, offsets: np.ndarray) -> list[np.ndarray]:
+    return [(used[(used >= offsets[k]) & (used < offsets[k + 1])] - offsets[k]).astype(np.int64)
+            for k in range(len(offsets) - 1)]
 
 
 def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,

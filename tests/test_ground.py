@@ -693,3 +693,32 @@ def test_fixed_ground_on_the_chain_dofs_equals_the_full_result_there(stack, tmp_
         ground.fixed_ground(layers, dofs="surface", **kw)
     with pytest.raises(ValueError, match=r"DOF index must be sorted, unique and in \[0, "):
         chain.select_dofs(np.array([3, 1]))
+
+
+def test_coupled_ground_on_the_chain_dofs_equals_the_full_result_there(stack, tmp_path):
+    """The couple_ground rule's way: the layers read on the rows coupling_dofs names and
+    coupled with dofs="chain" give the full coupling's modes on the chain DOFs."""
+    layers = [stack["upper"].below(300.0), stack["lower"].below(300.0)]
+    kw = dict(f_max_hz=F_COUPLED, constraint_spacing_m=0.8)
+    full = ground.couple_layers(layers, **kw)
+    keep = ground.chain_dofs(layers)
+    paths = [tmp_path / f"layer{k}.h5" for k in range(len(layers))]
+    for ms, path in zip(layers, paths):
+        ms.save(path)
+    skeletons = [modal.ModalSet.load(path, modes=False) for path in paths]
+    rows = ground.coupling_dofs(skeletons, constraint_spacing_m=0.8)
+    assert sum(r.size for r in rows) < 0.8 * full.ndof
+    fix_rows = ground.fixing_dofs(skeletons, size_y_m=PLAN[1], constraint_spacing_m=0.8)
+    assert all(np.isin(r, f).all() for r, f in zip(rows, fix_rows))
+    read = [modal.ModalSet.load(path, dofs=r) for path, r in zip(paths, rows)]
+    part = ground.couple_layers(read, dofs="chain", **kw)
+    assert part.ndof == keep.size and np.array_equal(part.coords, full.coords[keep])
+    assert part.attrs["health"]["constraint_rank"] == full.attrs["health"]["constraint_rank"]
+    assert part.n_modes == full.n_modes
+    assert np.abs(part.freq_hz - full.freq_hz).max() < 1e-9 * full.freq_hz.max()
+    X = np.random.default_rng(3).standard_normal((keep.size, 3))
+    proj = lambda ms, rows: ms.shapes[rows] @ (ms.left[rows].T @ X)  # noqa: E731
+    every = np.arange(keep.size)
+    assert np.linalg.norm(proj(part, every) - proj(full, keep)) < 1e-8 * np.linalg.norm(proj(full, keep))
+    with pytest.raises(ValueError, match="dofs must be 'all' or 'chain'; got 'surface'"):
+        ground.couple_layers(layers, dofs="surface", **kw)

@@ -26,7 +26,8 @@ rule couple_ground:
     """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces, free ground modes
     to ground_mesh.f_max_hz.ground_coupling (a result of its own: fix_ground imposes the
     coupling and fixing rows together on the layers, which equals fixing this set had
-    it kept every mode)."""
+    it kept every mode). Kept on the surface, far side and bottom (ground.chain_dofs),
+    like the fixed ground: the thesis layers' whole shapes would not fit in 24 GB."""
     input:
         ground_layers,
     output:

@@ -1,16 +1,21 @@
 """Rule couple_ground: the layers coupled at their interfaces (thesis Sec. 3.7, 5.4)."""
 from threadpoolctl import threadpool_limits
 
-from railvib.ground import couple_layers
+from railvib.ground import couple_layers, coupling_dofs
 from railvib.modalset import ModalSet
 from railvib.stage import setup_logging, with_provenance
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 p = dict(sm.params)
+# the layers' shapes are read only on the interface rows and the surface, far side and bottom
+skeletons = [ModalSet.load(f, modes=False) for f in sm.input]
+rows = coupling_dofs(skeletons, constraint_spacing_m=p["constraint_spacing_m"])
+log.info("reading %s of %s layer DOFs", [int(r.size) for r in rows], [ms.ndof for ms in skeletons])
+layers = [ModalSet.load(f, dofs=r) for f, r in zip(sm.input, rows)]
 with threadpool_limits(limits=sm.threads):
-    ground = couple_layers([ModalSet.load(f) for f in sm.input], f_max_hz=p["f_max_hz"],
-                           constraint_spacing_m=p["constraint_spacing_m"], progress=log.info)
+    ground = couple_layers(layers, f_max_hz=p["f_max_hz"], constraint_spacing_m=p["constraint_spacing_m"],
+                           dofs="chain", progress=log.info)
 section = {k: v for k, v in p.items() if k != "code"}
 with_provenance(ground, "couple_ground", section, p["code"], inputs=list(sm.input)).save(sm.output[0])
 log.info("coupled ground: %d modes on %d DOFs", ground.n_modes, ground.ndof)
