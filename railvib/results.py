@@ -18,9 +18,17 @@ import numpy as np
 
 from railvib import indicators
 
-__all__ = ["COLUMNS", "indicator_rows", "write_rows", "read_rows"]
+__all__ = ["COLUMNS", "HEALTH_COLUMNS", "STUDY_COLUMNS", "indicator_rows", "response_health", "study_rows",
+           "write_rows", "read_rows"]
 
 COLUMNS = ("case", "distance_m", "direction", "ppv_m_s", "kbfmax_m_s", "vdb_db")
+HEALTH_COLUMNS = ("contact_loss_flag", "contact_loss_fraction", "peak_to_static")
+"""Response health figures a study table repeats on every row of a case
+(:func:`railvib.response.check_health`): the flag of a confirmed contact-loss case (0 or
+1), the fraction of wheel samples without contact and the largest contact force over
+the static wheel load."""
+STUDY_COLUMNS = COLUMNS + HEALTH_COLUMNS
+"""Columns of ``results/studies/<study>/indicators.csv``."""
 DIRECTIONS = ("x", "y", "z")
 
 
@@ -63,13 +71,69 @@ def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, settings
     return rows
 
 
-def write_rows(rows: list[dict], path=None) -> str:
-    """CSV text of the rows (columns :data:`COLUMNS`); written atomically to ``path`` if given."""
+def response_health(path) -> dict:
+    """The health figures of a response stage file (``results/response/<run>.h5``).
+
+    Returns
+    -------
+    dict
+        ``Response.attrs["health"]`` as written by the response rule, including
+        ``contact_loss_flag`` of :func:`railvib.response.check_health`.
+
+    Raises
+    ------
+    ValueError
+        If the file holds no health figures or no ``contact_loss_flag`` (not gated).
+    """
+    from railvib import h5io
+
+    with h5io.open_stage(path, "Response") as h5:
+        health = h5io.read_json_attr(h5, "health")
+    missing = [k for k in ("contact_loss_flag",) + HEALTH_COLUMNS[1:] if k not in health]
+    if missing:
+        raise ValueError(f"response file {path} lacks the health figures {missing} (written by the response "
+                         f"rule's gate, railvib.response.check_health); rerun the response")
+    return health
+
+
+def study_rows(cases, indicator_paths, response_paths) -> list[dict]:
+    """Rows of a study table: each case's indicator rows with its response health.
+
+    Parameters
+    ----------
+    cases : sequence of str, (n_cases,)
+        Case labels, in table order.
+    indicator_paths, response_paths : sequence of path, (n_cases,)
+        Each case's ``<run>_indicators.csv`` and ``<run>.h5``.
+
+    Returns
+    -------
+    list of dict
+        Columns :data:`STUDY_COLUMNS`; ``contact_loss_flag`` is 1 for a confirmed
+        contact-loss case, else 0.
+    """
+    cases, ind, resp = list(cases), list(indicator_paths), list(response_paths)
+    if not len(cases) == len(ind) == len(resp):
+        raise ValueError(f"one indicator and one response file per case: {len(cases)} cases, {len(ind)} indicator "
+                         f"files, {len(resp)} response files")
+    rows = []
+    for case, ind_path, resp_path in zip(cases, ind, resp):
+        h = response_health(resp_path)
+        extra = {"contact_loss_flag": int(bool(h["contact_loss_flag"])),
+                 "contact_loss_fraction": float(h["contact_loss_fraction"]),
+                 "peak_to_static": float(h["peak_to_static"])}
+        rows += [dict(r, case=case, **extra) for r in read_rows(ind_path)]
+    return rows
+
+
+def write_rows(rows: list[dict], path=None, columns=COLUMNS) -> str:
+    """CSV text of the rows (``columns``, default :data:`COLUMNS`); written atomically to
+    ``path`` if given."""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in columns})
     text = buf.getvalue()
     if path is not None:
         import os
@@ -82,11 +146,14 @@ def write_rows(rows: list[dict], path=None) -> str:
 
 
 def read_rows(path) -> list[dict]:
-    """Rows of a CSV written by :func:`write_rows` (numbers as float)."""
+    """Rows of a CSV written by :func:`write_rows` (numbers as float, ``contact_loss_flag`` as int)."""
     with open(path) as fh:
         out = []
         for r in csv.DictReader(fh):
-            for k in ("distance_m", "ppv_m_s", "kbfmax_m_s", "vdb_db"):
-                r[k] = float(r[k])
+            for k in ("distance_m", "ppv_m_s", "kbfmax_m_s", "vdb_db", "contact_loss_fraction", "peak_to_static"):
+                if k in r:
+                    r[k] = float(r[k])
+            if "contact_loss_flag" in r:
+                r["contact_loss_flag"] = int(r["contact_loss_flag"])
             out.append(r)
     return out

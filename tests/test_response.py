@@ -231,6 +231,19 @@ def test_uneven_rail_and_indicator_rows(tmp_path):
     assert all(r["ppv_m_s"] >= r["kbfmax_m_s"] > 0 for r in rows)
     results.write_rows(rows, tmp_path / "t.csv")
     assert results.read_rows(tmp_path / "t.csv")[2]["ppv_m_s"] == pytest.approx(rows[2]["ppv_m_s"], rel=1e-5)
+    # the study table repeats each case's response health (issue 20 item 3); an ungated file is refused
+    with pytest.raises(ValueError, match="lacks the health figures.*contact_loss_flag"):
+        results.study_rows(["c"], [tmp_path / "t.csv"], [tmp_path / "r.h5"])
+    health = dict(res.attrs["health"], contact_loss_flag=True)
+    res.replace(attrs={"health": health}).save(tmp_path / "flagged.h5")
+    table = results.study_rows(["a", "b"], [tmp_path / "t.csv"] * 2, [tmp_path / "flagged.h5"] * 2)
+    results.write_rows(table, tmp_path / "study.csv", columns=results.STUDY_COLUMNS)
+    back_rows = results.read_rows(tmp_path / "study.csv")
+    assert open(tmp_path / "study.csv").readline().strip().split(",") == list(results.STUDY_COLUMNS)
+    assert [r["contact_loss_flag"] for r in back_rows] == [1] * 6
+    assert back_rows[0]["peak_to_static"] == pytest.approx(health["peak_to_static"], rel=1e-5)
+    with pytest.raises(ValueError, match="one indicator and one response file per case"):
+        results.study_rows(["a", "b"], [tmp_path / "t.csv"], [tmp_path / "flagged.h5"])
 
 
 def test_bad_input_named():

@@ -116,9 +116,11 @@ def test_study_youngs_modulus_end_to_end(workdir):
     assert "layer_eigen" not in dry and dry["track_modes"] == 1 and dry["response"] == 4, dry
     _run(workdir, "-c2", "--", "study_youngs_modulus")
     table = (workdir / "results" / "studies" / "youngs_modulus" / "indicators.csv").read_text().splitlines()
-    assert table[0] == "case,distance_m,direction,ppv_m_s,kbfmax_m_s,vdb_db"
+    assert table[0] == ("case,distance_m,direction,ppv_m_s,kbfmax_m_s,vdb_db,"
+                        "contact_loss_flag,contact_loss_fraction,peak_to_static")
     rows = [dict(zip(table[0].split(","), line.split(","))) for line in table[1:]]
     assert {r["case"] for r in rows} == {"softer", "reference", "stiffer", "stiffest"}
+    assert {r["contact_loss_flag"] for r in rows} == {"0"}          # healthy passages (issue 20 item 3)
     assert len(rows) == 4 * 5 * 3
     for stem in ("fig7-27_kbfmax_distance", "fig7-28_ppv_distance"):
         for ext in ("png", "pdf"):

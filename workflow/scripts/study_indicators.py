@@ -1,11 +1,12 @@
-"""Rule study_indicators: the indicators of every case of a study in one tidy table."""
-from railvib.results import read_rows, write_rows
+"""Rule study_indicators: the indicators of every case of a study in one tidy table, with
+each case's response health (contact_loss_flag, contact-loss fraction, peak-to-static)."""
+from railvib.results import STUDY_COLUMNS, study_rows, write_rows
 from railvib.stage import setup_logging
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
-rows = []
-for case, path in zip(sm.params.cases, sm.input):
-    rows += [dict(r, case=case) for r in read_rows(path)]
-write_rows(rows, sm.output.table)
-log.info("%d rows for cases %s", len(rows), list(sm.params.cases))
+rows = study_rows(sm.params.cases, sm.input.indicators, sm.input.responses)
+write_rows(rows, sm.output.table, columns=STUDY_COLUMNS)
+flagged = sorted({r["case"] for r in rows if r["contact_loss_flag"]})
+log.info("%d rows for cases %s; contact-loss cases (contact_loss_flag): %s", len(rows), list(sm.params.cases),
+         flagged or "none")
