@@ -54,10 +54,12 @@ rule track_reference:
 
 
 rule study_indicators:
-    """A Chapter 7/8 study: the indicators of every case in one tidy table and the
-    thesis' figures of KB_F,max and PPV (vertical) against distance."""
+    """A Chapter 7/8 study: the indicators of every case in one tidy table, with each
+    case's response health (contact_loss_flag: a confirmed contact-loss case)."""
     input:
-        lambda wc: [run_indicator_file(wc.study, c) for c in study_cases_of(wc.study)],
+        indicators=lambda wc: [run_indicator_file(wc.study, c) for c in study_cases_of(wc.study)],
+        responses=lambda wc: [run_indicator_file(wc.study, c).replace("_indicators.csv", ".h5")
+                              for c in study_cases_of(wc.study)],
     output:
         table="results/studies/{study}/indicators.csv",
     log:
