@@ -14,6 +14,8 @@ rule scale_layer:
     log:
         "logs/scale_layer/{ground}_layer{i}.log",
     params:
+        section=section_scale_layer,
+        expect=expected_inputs,
         scaling=scale_params,
         code=GROUND_CODE,
     resources:
@@ -37,6 +39,8 @@ rule couple_ground:
     log:
         "logs/couple_ground/{ground}.log",
     params:
+        section=section_couple_ground,
+        expect=expected_inputs,
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
         constraint_spacing_m=ground_constraint_spacing(),
         code=GROUND_CODE,
@@ -60,6 +64,8 @@ rule fix_ground:
     log:
         "logs/fix_ground/{ground}.log",
     params:
+        section=section_fix_ground,
+        expect=expected_inputs,
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
         size_y_m=config["ground_mesh"]["size_y_m"],
         constraint_spacing_m=ground_constraint_spacing(),
@@ -82,6 +88,8 @@ rule damp_ground:
     log:
         "logs/damp_ground/{ground}_beta{beta}.log",
     params:
+        section=section_damp_ground,
+        expect=expected_inputs,
         beta_s=lambda wc: float(wc.beta),
         alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha"],
         code=GROUND_CODE,
@@ -103,6 +111,8 @@ rule boundary_damp_ground:
     log:
         "logs/boundary_damp_ground/{ground}_beta{beta}.log",
     params:
+        section=section_boundary_damp_ground,
+        expect=expected_inputs,
         layers=ground_materials,
         size_x_m=config["ground_mesh"]["size_x_m"],
         size_y_m=config["ground_mesh"]["size_y_m"],

@@ -10,6 +10,8 @@ rule layer_eigen:
     log:
         "logs/layer_eigen/{layer}.log",
     params:
+        section=section_layer_eigen,
+        expect=expected_inputs,
         spec=lambda wc: naming.parse_layer_id(wc.layer).as_dict(),
         solver=solver_options(),
         code=LAYER_CODE,

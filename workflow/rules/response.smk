@@ -14,6 +14,8 @@ rule couple_track:
     log:
         "logs/couple_track/{system}.log",
     params:
+        section=section_couple_track,
+        expect=expected_inputs,
         f_max_hz=lambda wc: system_entry(wc.system)["f_max_hz"],
         constraint_spacing_m=lambda wc: system_entry(wc.system)["constraint_spacing_m"],
         code=SYSTEM_CODE,
@@ -36,6 +38,8 @@ rule irf:
     log:
         "logs/irf/{system}.log",
     params:
+        section=section_irf,
+        expect=expected_inputs,
         code=SYSTEM_CODE,
     conda:
         "../envs/railvib.yaml"
@@ -55,6 +59,8 @@ rule response:
     log:
         "logs/response/{run}.log",
     params:
+        section=section_response,
+        expect=expected_inputs,
         run=lambda wc: run_entry(wc.run),
         health=config["response_health"],
         cases=lambda wc: sorted(f"{s}/{c}" for (s, c), r in RUN_OF_CASE.items() if r == wc.run),
@@ -76,6 +82,7 @@ rule indicators:
     log:
         "logs/indicators/{run}.log",
     params:
+        expect=expected_inputs,
         settings=config["indicators"],
         distances_m=config["receivers"]["distances_m"],
         code=INDICATOR_CODE,

@@ -18,6 +18,7 @@ rule plot_mesh_study:
     log:
         "logs/plot_mesh_study.log",
     params:
+        expect=expected_inputs,
         spacings=lambda wc: list(mesh_study_layers()),
         code=code_hash("plotting"),
     conda:
@@ -65,6 +66,7 @@ rule study_indicators:
     log:
         "logs/study_indicators/{study}.log",
     params:
+        expect=expected_inputs,
         cases=lambda wc: study_cases_of(wc.study),
         code=code_hash("results"),
     wildcard_constraints:
@@ -97,6 +99,7 @@ for _study in [s for s in config["studies"] if distance_figures(s)]:
         log:
             f"logs/plot_study/{_study}.log",
         params:
+            expect=expected_inputs,
             title=config["studies"][_study].get("description", _study),
             figures=list(DISTANCE_FIGURES[_study]),
             code=code_hash("plotting", "results"),

@@ -17,6 +17,7 @@ rule surface_irf:
     log:
         "logs/surface_irf/{ground}_beta{beta}.log",
     params:
+        expect=expected_inputs,
         materials=ground_materials,
         source_xy_m=lambda wc: [0.5, config["receivers"]["y_fraction"] * config["ground_mesh"]["size_y_m"]],
         distances_m=[3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 11.0, 15.0, 21.0],

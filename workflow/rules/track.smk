@@ -12,6 +12,8 @@ rule track_modes:
     log:
         "logs/track_modes/{track}.log",
     params:
+        section=section_track_modes,
+        expect=expected_inputs,
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         f_max_hz=lambda wc: track_entry(wc.track)["f_max_hz"],
         code=TRACK_CODE,
@@ -34,6 +36,8 @@ rule damp_track:
     log:
         "logs/damp_track/{track}_beta{beta}.log",
     params:
+        section=section_damp_track,
+        expect=expected_inputs,
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         beta_s=lambda wc: float(wc.beta),
         alpha_1_s=lambda wc: track_entry(wc.track)["alpha_1_s"],
@@ -55,6 +59,8 @@ rule rail_flexibility:
     log:
         "logs/rail_flexibility/{track}.log",
     params:
+        section=section_rail_flexibility,
+        expect=expected_inputs,
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         code=TRACK_CODE,
     resources:

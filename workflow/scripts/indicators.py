@@ -2,9 +2,11 @@
 from railvib.response import Response
 from railvib.results import indicator_rows, write_rows
 from railvib.stage import setup_logging
+from railvib.verify import start_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
+start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 res = Response.load(sm.input[0])
 rows = indicator_rows(res.receiver_velocity_m_s, res.sampling_rate_hz, sm.params.distances_m, sm.params.settings)
 write_rows(rows, sm.output[0])

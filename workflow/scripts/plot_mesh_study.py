@@ -2,9 +2,11 @@
 from railvib.modalset import ModalSet
 from railvib.plotting import mesh_study_figures, save_figure
 from railvib.stage import setup_logging
+from railvib.verify import start_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
+start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 sets = {float(h): ModalSet.load(path) for h, path in zip(sm.params.spacings, sm.input.layers)}
 fig_freq, fig_conv, table = mesh_study_figures(sets)
 save_figure(fig_freq, sm.output.fig_freq_png, sm.output.fig_freq_pdf)

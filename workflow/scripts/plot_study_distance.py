@@ -2,9 +2,11 @@
 from railvib.plotting import distance_figure, save_figure
 from railvib.results import read_rows
 from railvib.stage import setup_logging
+from railvib.verify import start_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
+start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 rows = read_rows(sm.input.table)
 kb, ppv = sm.params.figures[:2]
 save_figure(distance_figure(rows, "kbfmax_m_s", title=f"Figure {kb}: {sm.params.title}"),

@@ -11,9 +11,11 @@ from railvib import unevenness, vehicle
 from railvib.response import check_health, health_excess, simulate
 from railvib.stage import setup_logging, with_provenance
 from railvib.system import ModalIRF
+from railvib.verify import start_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
+start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 run = dict(sm.params.run)
 limits = dict(sm.params.health)
 u = run["unevenness"]
@@ -42,5 +44,5 @@ with threadpool_limits(limits=sm.threads):
         repeat = simulate(irf, train, substeps=2 * health["substeps"], **passage).attrs["health"]
         log.info("repeat: %s", repeat)
 health.update(check_health(health, limits, case=case, repeat_health=repeat))
-with_provenance(res, "response", run, sm.params.code).save(sm.output[0])
+with_provenance(res, "response", sm.params.section, sm.params.code).save(sm.output[0])
 log.info("response health: %s", health)
