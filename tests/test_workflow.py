@@ -6,7 +6,7 @@ workflow, then checks with dry runs that
 * a new Rayleigh beta reruns only damp_ground and later steps,
 * the Young's modulus study reuses the layer eigen-analyses (scaling, Sec. 3.11),
 * a library change reruns the stages that import it (a docstring or comment edit
-  reruns nothing),
+  reruns nothing), a leaf module (_checks) included,
 * a bad config is refused before any job, naming the key,
 * each case of the ground damping study (Sec. 7.4.4) gets a ground file with its own
   beta, and the planned DAG has one damp_ground/boundary_damp_ground job per beta
@@ -85,7 +85,7 @@ def test_youngs_modulus_study_reuses_layer_eigen(workdir):
 
 def test_library_change_reruns_its_stages(workdir):
     """A code change reruns the stages importing the module; a comment or docstring
-    edit (railvib.naming.code_digest) reruns nothing."""
+    edit (railvib.codehash) reruns nothing."""
     lib = workdir / "railvib" / "modal.py"
     original = lib.read_text()
     assert '"""The constrained band by spectrum slicing' in original
@@ -100,6 +100,24 @@ def test_library_change_reruns_its_stages(workdir):
     assert "Nothing to be done" in untouched.stdout + untouched.stderr, untouched.stdout[-2000:]
     assert "layer_eigen" not in jobs
     assert jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1 and jobs.get("scale_layer") == 3, jobs
+
+
+def test_leaf_module_change_reruns_the_stages_reaching_it(workdir):
+    """Issue 24 item 3: the code hash is the script's import closure (railvib.codehash);
+    railvib/_checks.py, which the hand-written lists missed, reruns the ground stages
+    whose scripts reach it (all but layer_eigen), code and params triggers only."""
+    lib = workdir / "railvib" / "_checks.py"
+    original = lib.read_text()
+    try:
+        lib.write_text(original + "\n_TOUCHED = 1\n")
+        res = _run(workdir, "-n", "--rerun-triggers", "code", "params", "--", "ground_reference")
+    finally:
+        lib.write_text(original)
+    jobs = _jobs(res.stdout)
+    assert "layer_eigen" not in jobs, jobs
+    assert jobs.get("scale_layer") == 3 and jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1, jobs
+    assert jobs.get("damp_ground") == 1 and jobs.get("boundary_damp_ground") == 1, jobs
+    assert "params have changed" in res.stdout, res.stdout[-2000:]
 
 
 def test_bad_config_refused_naming_the_key(workdir):

@@ -8,6 +8,7 @@ from pathlib import Path
 REPO = Path(workflow.basedir)
 sys.path.insert(0, str(REPO))
 
+from railvib import codehash  # noqa: E402
 from railvib import config as rvconfig  # noqa: E402
 from railvib import naming  # noqa: E402
 
@@ -25,23 +26,11 @@ wildcard_constraints:
     i=r"[1-9][0-9]*",
 
 
-_MODULE_DIGESTS = {}    # each module parsed once per workflow parse
-
-
-def code_hash(*modules):
-    """Hash of the railvib modules a stage depends on (naming.code_digest).
-
-    Snakemake's code trigger sees only the rule's script, not the library it imports
-    (SNAKEMAKE.md); this hash, passed as a param, reruns a stage whose library code
-    changed. It hashes the modules' syntax trees without docstrings, so editing a
-    comment or a docstring reruns nothing.
-    """
-    for mod in modules:
-        if mod not in _MODULE_DIGESTS:
-            _MODULE_DIGESTS[mod] = naming.code_digest([REPO / "railvib" / f"{mod}.py"])
-    return hashlib.sha256(" ".join(_MODULE_DIGESTS[mod] for mod in modules).encode()).hexdigest()[:16]
-
-
+# Each stage's `code` param: the hash of every railvib module its script can execute
+# (railvib.codehash: an AST walk of the script's imports, no numpy), so that editing
+# one of them reruns the stage and everything downstream (docs/snakemake.md), while a
+# comment or docstring edit reruns nothing. Keyed by the script's stem.
+STAGE_CODE = codehash.script_code_hashes(REPO.joinpath("workflow", "scripts").glob("*.py"), REPO)
 
 
 def solver_options():
@@ -138,11 +127,6 @@ def study_grounds(study):
 
 
 # ------------------------------------------------------------------ ground chain (Sec. 5.4)
-GROUND_CODE = code_hash("ground", "lattice", "mirror", "modal", "eigen", "modalset", "h5io")
-LAYER_CODE = code_hash("stencils", "sbp", "fdgrid", "eigen", "soil", "enrich", "lattice", "modalset", "h5io",
-                       "naming", "_checks")
-
-
 def enrichment_on():
     return bool(config["ground_mesh"].get("enrichment", True)) and config["ground_mesh"].get("constraint_spacing_m")
 
@@ -303,11 +287,6 @@ def track_footprint_half_width():
 
 
 # ------------------------------------------------------------------ track (Sec. 5.3)
-TRACK_CODE = code_hash("track/__init__", "track/assemble", "track/beam", "track/mesh", "track/modes",
-                       "track/solids", "track/spec", "track/spectrum", "track/fromconfig", "modalset", "h5io")
-TRACK_DAMP_CODE = code_hash("track/damping", "modal")
-
-
 def _build_track_registry():
     """Every track of every study case, keyed by the config data that define its FE model.
 
@@ -356,11 +335,6 @@ def track_file(study, case):
 
 
 # ------------------------------------------------------------------ track-ground system and response (Sec. 5.4-5.6)
-SYSTEM_CODE = code_hash("system", "lattice", "modal", "modalset", "h5io")
-RESPONSE_CODE = code_hash("response", "system", "vehicle", "contact", "unevenness", "h5io")
-INDICATOR_CODE = code_hash("indicators", "results", "response")
-
-
 def _content_key(prefix, obj):
     import json
 

@@ -17,7 +17,7 @@ rule scale_layer:
         section=section_scale_layer,
         expect=expected_inputs,
         scaling=scale_params,
-        code=GROUND_CODE,
+        code=STAGE_CODE["scale_layer"],
     resources:
         mem_mb=stage_mem_mb("scale_layer"),
     conda:
@@ -43,7 +43,7 @@ rule couple_ground:
         expect=expected_inputs,
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
         constraint_spacing_m=ground_constraint_spacing(),
-        code=GROUND_CODE,
+        code=STAGE_CODE["couple_ground"],
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("couple_ground"),
@@ -69,7 +69,7 @@ rule fix_ground:
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
         size_y_m=config["ground_mesh"]["size_y_m"],
         constraint_spacing_m=ground_constraint_spacing(),
-        code=GROUND_CODE,
+        code=STAGE_CODE["fix_ground"],
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("fix_ground"),
@@ -92,7 +92,7 @@ rule damp_ground:
         expect=expected_inputs,
         beta_s=lambda wc: float(wc.beta),
         alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha"],
-        code=GROUND_CODE,
+        code=STAGE_CODE["damp_ground"],
     resources:
         mem_mb=stage_mem_mb("damp_ground"),
     conda:
@@ -120,7 +120,7 @@ rule boundary_damp_ground:
         nz_cells=config["ground_mesh"]["nz_cells_per_layer"],
         receivers_xy_m=receiver_points(),
         track_half_width_m=track_footprint_half_width(),
-        code=GROUND_CODE,
+        code=STAGE_CODE["boundary_damp_ground"],
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("boundary_damp_ground"),

@@ -14,7 +14,7 @@ rule layer_eigen:
         expect=expected_inputs,
         spec=lambda wc: naming.parse_layer_id(wc.layer).as_dict(),
         solver=solver_options(),
-        code=LAYER_CODE,
+        code=STAGE_CODE["layer_eigen"],
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("layer_eigen"),

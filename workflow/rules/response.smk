@@ -18,7 +18,7 @@ rule couple_track:
         expect=expected_inputs,
         f_max_hz=lambda wc: system_entry(wc.system)["f_max_hz"],
         constraint_spacing_m=lambda wc: system_entry(wc.system)["constraint_spacing_m"],
-        code=SYSTEM_CODE,
+        code=STAGE_CODE["couple_track"],
     threads: solver_threads()
     conda:
         "../envs/railvib.yaml"
@@ -40,7 +40,7 @@ rule irf:
     params:
         section=section_irf,
         expect=expected_inputs,
-        code=SYSTEM_CODE,
+        code=STAGE_CODE["irf"],
     conda:
         "../envs/railvib.yaml"
     script:
@@ -64,7 +64,7 @@ rule response:
         run=lambda wc: run_entry(wc.run),
         health=config["response_health"],
         cases=lambda wc: sorted(f"{s}/{c}" for (s, c), r in RUN_OF_CASE.items() if r == wc.run),
-        code=RESPONSE_CODE,
+        code=STAGE_CODE["response"],
     wildcard_constraints:
         run=r"r[0-9a-f]{10}",
     conda:
@@ -85,7 +85,7 @@ rule indicators:
         expect=expected_inputs,
         settings=config["indicators"],
         distances_m=config["receivers"]["distances_m"],
-        code=INDICATOR_CODE,
+        code=STAGE_CODE["indicators"],
     wildcard_constraints:
         run=r"r[0-9a-f]{10}",
     conda:

@@ -20,7 +20,7 @@ rule plot_mesh_study:
     params:
         expect=expected_inputs,
         spacings=lambda wc: list(mesh_study_layers()),
-        code=code_hash("plotting"),
+        code=STAGE_CODE["plot_mesh_study"],
     conda:
         "../envs/railvib.yaml"
     script:
@@ -68,7 +68,7 @@ rule study_indicators:
     params:
         expect=expected_inputs,
         cases=lambda wc: study_cases_of(wc.study),
-        code=code_hash("results"),
+        code=STAGE_CODE["study_indicators"],
     wildcard_constraints:
         study="(?!mesh_size)[a-z0-9_]+",
     conda:
@@ -102,7 +102,7 @@ for _study in [s for s in config["studies"] if distance_figures(s)]:
             expect=expected_inputs,
             title=config["studies"][_study].get("description", _study),
             figures=list(DISTANCE_FIGURES[_study]),
-            code=code_hash("plotting", "results"),
+            code=STAGE_CODE["plot_study_distance"],
         conda:
             "../envs/railvib.yaml"
         script:

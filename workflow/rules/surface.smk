@@ -24,7 +24,7 @@ rule surface_irf:
         step_s=config["time"]["step_s"],
         duration_s=0.5,
         ricker_hz=12.0,
-        code=code_hash("surface", "ground", "irf", "lamb", "modal", "modalset", "h5io", "plotting"),
+        code=STAGE_CODE["surface_irf"],
     conda:
         "../envs/railvib.yaml"
     script:

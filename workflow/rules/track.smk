@@ -16,7 +16,7 @@ rule track_modes:
         expect=expected_inputs,
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         f_max_hz=lambda wc: track_entry(wc.track)["f_max_hz"],
-        code=TRACK_CODE,
+        code=STAGE_CODE["track_modes"],
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("track_modes"),
@@ -41,7 +41,7 @@ rule damp_track:
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         beta_s=lambda wc: float(wc.beta),
         alpha_1_s=lambda wc: track_entry(wc.track)["alpha_1_s"],
-        code=TRACK_DAMP_CODE,
+        code=STAGE_CODE["damp_track"],
     conda:
         "../envs/railvib.yaml"
     script:
@@ -62,7 +62,7 @@ rule rail_flexibility:
         section=section_rail_flexibility,
         expect=expected_inputs,
         inputs=lambda wc: track_entry(wc.track)["inputs"],
-        code=TRACK_CODE,
+        code=STAGE_CODE["rail_flexibility"],
     resources:
         mem_mb=stage_mem_mb("rail_flexibility"),
     conda:
