@@ -87,12 +87,12 @@ mesh_study:
   poisson_ratio: 0.3              # Sec. 4.6
   density_kg_m3: 2000.0           # Sec. 4.6
   spacings_m: [1.0, 1.25, 1.6, 2.0]   # in-plane (x and y) mesh sizes; thesis 0.5-2.0 m
-  nz_cells: 8                     # Sec. 4.6: "number of nodes in z direction is eight" (8 cells, NUMERICS.md)
+  nz_cells: 8                     # Sec. 4.6: "number of nodes in z direction is eight" (8 cells, docs/wafda.md)
   f_max_hz: 60.0                  # highest natural frequency computed; thesis 100 Hz
 
 # The ground block of the chain (Sec. 5.4, Figure 5-7). In-plane cells per direction
 # = round(size / spacing), actual spacing = size / cells (thesis: 25 m at 0.65 m ->
-# 38 cells of 0.658 m, 50.05 m -> 77 cells; NUMERICS.md "Grid layout"). The z extent
+# 38 cells of 0.658 m, 50.05 m -> 77 cells; docs/wafda.md "Grid layout"). The z extent
 # is the sum of the layer thicknesses of the case's soil (soils.*), each layer
 # discretized with nz_cells_per_layer cells.
 # DEFAULT reduction:
@@ -106,7 +106,7 @@ mesh_study:
 #    softest layer of any case (Table 6-1 layer 1, V_S 148.7 m/s) 29.5 Hz (thesis
 #    45.2 Hz). At the layer-1 cut-off the softest layer has 3.7 points per shear
 #    wavelength here (40 Hz) and 2.3 in the thesis (100 Hz, about 10 % dispersion
-#    error per NUMERICS.md), so the default is the better resolved one inside its
+#    error, docs/wafda.md), so the default is the better resolved one inside its
 #    narrower band.
 #  * mode cut-offs 0.4 x the thesis' (40/44/36/35.6 Hz instead of 100/110/90/89 Hz),
 #    so results cover 0-35.6 Hz instead of 0-89 Hz. The dominant measured band
@@ -196,7 +196,7 @@ boundaries:
     z_top: free                   # ground surface
     z_bottom: viscous             # z = L_z: local dampers (Sec. 5.4)
   track:
-    x_min: symmetry               # half model (NUMERICS.md "one rail, half a wheelset")
+    x_min: symmetry               # half model (docs/conventions.md: one rail, half a wheelset)
     y_min: fixed                  # Sec. 5.3: "front and back surfaces ... are modeled as fixed"
     y_max: fixed
 
@@ -527,13 +527,14 @@ trenches:
     thesis_block_widths_m: [9.5, 13.5]    # Sec. 8.3
 
 # Sec. 2.2, Eq. (1): rail unevenness PSD of Garg & Dukkipati [3], six track classes,
-# values NOT printed. NUMERICS.md supplies the US FRA vertical-profile classes in the
-# two-parameter form S(Omega) = k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2))
+# values NOT printed. railvib uses the US FRA vertical-profile classes
+# (docs/train_and_rail.md) in the two-parameter form
+# S(Omega) = k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2))
 # (Eq. 1 with phi_1 -> 0, phi_2 = Omega_c, A = k A_v); A_v in cm2 rad/m x 1e-4.
 unevenness:
   psd_form: fra_two_parameter
-  k: 0.25                             # NUMERICS.md
-  omega_c_rad_per_m: 0.8245           # NUMERICS.md
+  k: 0.25                             # FRA (docs/train_and_rail.md)
+  omega_c_rad_per_m: 0.8245           # FRA (docs/train_and_rail.md)
   classes:                            # class 1 poorest ... class 6 best (Sec. 7.3.1)
     class_1: {a_v_m2_rad_per_m: 1.2107e-4}    # 1.2107 cm2 rad/m
     class_2: {a_v_m2_rad_per_m: 1.0181e-4}    # 1.0181
@@ -541,7 +542,7 @@ unevenness:
     class_4: {a_v_m2_rad_per_m: 5.376e-5}     # 0.5376
     class_5: {a_v_m2_rad_per_m: 2.095e-5}     # 0.2095
     class_6: {a_v_m2_rad_per_m: 3.39e-6}      # 0.0339
-  # Synthesis: sum of cosines with seeded random phases (NUMERICS.md). The FRA band is
+  # Synthesis: sum of cosines with seeded random phases (docs/train_and_rail.md). The FRA band is
   # 1.524-304.8 m, but at 50 km/h and 89 Hz the model needs wavelengths down to
   # 13.9 m/s / 89 Hz = 0.156 m (0.31 m at 100 km/h), so the PSD is ASSUMED to extend
   # down to 0.15 m. One seed for all classes: as Omega_c is common to the FRA classes,
@@ -556,9 +557,9 @@ unevenness:
 contact:
   # k_H is NOT printed. ASSUMED: Hertz/Jenkins formula for a conical wheel on a rail,
   # delta = G F^(2/3), G = 3.86e-8 R^-0.115 m/N^(2/3), k_H = G^-1.5 = 1.153e11 N/m^1.5
-  # for R = 0.46 m (NUMERICS.md: about 0.9-1.2e11 N/m^1.5).
+  # for R = 0.46 m (Hertz theory: about 0.9-1.2e11 N/m^1.5, docs/train_and_rail.md).
   hertz_constant_n_m1_5: 1.153e+11
-  wheel_radius_m: 0.46                # ASSUMED (NUMERICS.md)
+  wheel_radius_m: 0.46                # ASSUMED (docs/train_and_rail.md)
   gravity_m_s2: 9.81                  # Eq. (219) W = (m_w + m_b + m_c) g
 
 # Health gates of the response stage (railvib.response.check_health; Sec. 5.2, 5.6).

@@ -1,7 +1,7 @@
 """Eigen-solvers for the real, non-negative spectra of the soil-layer operators.
 
 The W-AFDA operator ``A = M^-1 K`` is not symmetric, yet its spectrum in the
-resolved band is real and non-negative (NUMERICS.md). We need every eigenvalue
+resolved band is real and non-negative (docs/wafda.md). We need every eigenvalue
 ``omega^2 <= omega_max^2`` with its right AND left eigenvectors, normalised so that
 ``Y^T X = I`` (in the M-scaled coordinates used here, see :func:`band_modes`).
 

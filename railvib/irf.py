@@ -1,7 +1,7 @@
 """Unit impulse responses (and receptances) from modal sets (thesis Secs. 3.3 and 3.6).
 
 For a :class:`~railvib.modalset.ModalSet` (undamped, Eq. 33; non-symmetric sets
-use the left shapes on the input side, NUMERICS.md)::
+use the left shapes on the input side, docs/modal.md)::
 
     h_ij(t) = sum_r phi_ri psi_rj sin(omega_r t) / omega_r          (-> phi psi t for omega_r = 0)
 

@@ -1,7 +1,7 @@
 """Modal toolkit: scale, couple, fix, damp and add dampers in modal coordinates.
 
-Implements thesis Ch. 3 (Secs. 3.5, 3.7-3.11) with the reading of NUMERICS.md
-("Modal coupling (Ch. 3)" and "Non-symmetry has consequences downstream"). Every
+Implements thesis Ch. 3 (Secs. 3.5, 3.7-3.11) as read in docs/modal.md (left
+shapes of a non-symmetric operator: docs/wafda.md). Every
 operation takes modal sets and returns a NEW object; nothing is modified in place.
 
 Coordinates and conventions
@@ -879,7 +879,7 @@ def scale(ms: ModalSet, E_ratio: float = 1.0, rho_ratio: float = 1.0) -> ModalSe
     ``omega -> sqrt(a/b) omega`` and ``phi -> phi / sqrt(b)`` (Eq. 169; also the
     left shapes). Exact for a homogeneous block (K linear in E, M in rho, same
     Poisson's ratio). For damped sets scale the undamped modes and damp afterwards
-    (NUMERICS.md: Eq. 172 holds only if every zeta_r is unchanged).
+    (docs/modal.md: Eq. 172 holds only if every zeta_r is unchanged).
 
     Parameters
     ----------
@@ -897,7 +897,7 @@ def scale(ms: ModalSet, E_ratio: float = 1.0, rho_ratio: float = 1.0) -> ModalSe
     """
     if isinstance(ms, DampedModalSet):
         raise TypeError("scale() takes an undamped ModalSet: scale the undamped modes, then damp() "
-                        "(Eq. 172 is exact only for unchanged damping ratios; NUMERICS.md)")
+                        "(Eq. 172 is exact only for unchanged damping ratios; docs/modal.md)")
     _require(ms, ModalSet, "ms")
     a = _check_positive(E_ratio, "E_ratio", "(dimensionless)")
     b = _check_positive(rho_ratio, "rho_ratio", "(dimensionless)")
@@ -1065,7 +1065,7 @@ def join(sets: list[ModalSet], C, f_max: float, *, names: list[str] | None = Non
     modes as one call with the interface and fixing rows stacked in ``C`` (the
     constrained space is the same). Doing it at once avoids the intermediate
     eigen-solutions, which must keep every mode so as not to truncate
-    (thesis Secs. 3.7-3.8; NUMERICS.md: null space of the constraint matrix).
+    (thesis Secs. 3.7-3.8; docs/modal.md: null space of the constraint matrix).
 
     Parameters
     ----------
@@ -2088,7 +2088,7 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
     """Rigidly couple two damped modal sets, ``Ca u_a = Cb u_b`` (thesis Sec. 3.7, last
     paragraph; Sec. 5.4, Figure 5-13: track on ground).
 
-    NUMERICS.md: in modal state coordinates the displacement constraint holds for the
+    docs/modal.md: in modal state coordinates the displacement constraint holds for the
     velocities too, so both rows are imposed. Each set is written in its real
     first-order modal form (:func:`_real_state_basis`: ``E s' = F s + W_r^T f``,
     ``u = U_r s``, velocity ``U_r E^-1 F s``); the stacked constraint rows are::
@@ -2189,7 +2189,7 @@ def add_dampers(dms: DampedModalSet, C, c, *, classes=None, dofs=None, progress=
     The damping force is ``-C^T diag(c) C u'``: a selection row gives a damper from a
     DOF to ground; a row with +1 and -1 entries gives a damper between two DOFs
     (rail pads). In modal state coordinates the A matrix gains
-    ``D = W^T C^T diag(c) C U`` (NUMERICS.md: ``(I + D) eta' - Lambda eta = 0`` over all
+    ``D = W^T C^T diag(c) C U`` (docs/modal.md: ``(I + D) eta' - Lambda eta = 0`` over all
     modes AND their conjugates, D complex symmetric of rank <= n_d). We solve the
     same problem in the equivalent REAL form (each conjugate pair rotated to real
     coordinates, see :func:`_real_state_basis`) so that LAPACK ``dgeev`` returns real

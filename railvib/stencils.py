@@ -6,7 +6,7 @@ A direction with ``n`` cells of width ``h`` carries two staggered point sets:
 * *centres* at ``(j + 1/2) h``, ``j = 0 .. n-1``.
 
 The interior stencil is the standard 4th-order staggered one (Eqs. 189-194, with the
-typos of Eqs. 190, 192 and 194 corrected as in NUMERICS.md)::
+typos of Eqs. 190, 192 and 194 corrected as in docs/wafda.md)::
 
     f'(x) = [ 9/8 (f(x + h/2) - f(x - h/2)) - 1/24 (f(x + 3h/2) - f(x - 3h/2)) ] / h
 
@@ -15,7 +15,7 @@ Near a free face the adjusted (one-sided) approximations of Kristek, Moczo & Arc
 Taylor moment conditions in exact rational arithmetic (:func:`fd_weights`) and checked
 against the printed values in the tests. A stencil mirrored for the far face changes
 the sign of its value weights; the weight of the derivative term of Eq. 200 stays
-``-1/22`` (NUMERICS.md).
+``-1/22`` (docs/wafda.md).
 
 All operators are returned as ``scipy.sparse.csr_matrix`` in units of 1/m.
 """

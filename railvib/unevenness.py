@@ -6,8 +6,8 @@ The thesis (Eq. 1, after Garg & Dukkipati) uses the three-parameter form
 
     S(phi) = A phi2^2 (phi^2 + phi1^2) / (phi^4 (phi^2 + phi2^2))
 
-for six track classes but prints no values. NUMERICS.md supplies the verified US FRA
-vertical-profile classes in the two-parameter form
+for six track classes but prints no values. railvib uses the US FRA vertical-profile
+classes (docs/train_and_rail.md) in the two-parameter form
 
     S(Omega) = k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2)),
     k = 0.25, Omega_c = 0.8245 rad/m,
@@ -67,7 +67,7 @@ FRA_OMEGA_C_RAD_M = 0.8245
 """FRA break wavenumber Omega_c in rad/m."""
 FRA_A_V_M2_RAD_M = {1: 1.2107e-4, 2: 1.0181e-4, 3: 0.6816e-4,
                     4: 0.5376e-4, 5: 0.2095e-4, 6: 0.0339e-4}
-"""FRA roughness constants A_v per track class in m^2 rad/m (NUMERICS.md, cm^2 rad/m x 1e-4)."""
+"""FRA roughness constants A_v per track class in m^2 rad/m (docs/train_and_rail.md, cm^2 rad/m x 1e-4)."""
 DEFAULT_WAVELENGTH_BAND_M = (0.3, 304.8)
 """Default (shortest, longest) wavelength in m; see the module docstring."""
 

@@ -84,7 +84,7 @@ def test_thesis_preset_is_the_thesis_resolution(cfg_thesis):
         assert value == lim[key]
     assert (lim["layer_1"], lim["other_layers"], lim["ground_coupling"], lim["ground_fixing"]) == (
         100.0, 110.0, 90.0, 89.0)
-    # 38 x 77 cells (NUMERICS.md grid layout: 74,070 DOFs for layer 1)
+    # 38 x 77 cells (docs/wafda.md, grid layout: 74,070 DOFs for layer 1)
     nx, ny, nz = round(25.0 / 0.65), round(50.05 / 0.65), 8
     assert (nx, ny) == (38, 77)
     assert (nx + 1) * ny * nz + nx * (ny + 1) * nz + nx * ny * (nz + 1) == 74070

@@ -1,4 +1,4 @@
-"""Tests of railvib.contact (thesis Sec. 5.2, NUMERICS.md reading of Eq. 218, z down)."""
+"""Tests of railvib.contact (thesis Sec. 5.2, the reading of Eq. 218 in docs/train_and_rail.md, z down)."""
 
 import numpy as np
 import pytest

@@ -17,7 +17,7 @@ VS = math.sqrt(E / (2 * (1 + NU) * RHO))
 
 
 def test_thesis_layer_size_is_reproduced():
-    """NUMERICS.md: 25 x 50.05 x 3 m at 0.65 m, 8 cells in z -> 74,070 DOFs."""
+    """docs/wafda.md: 25 x 50.05 x 3 m at 0.65 m, 8 cells in z -> 74,070 DOFs."""
     grid = fdgrid.Grid.from_size((25.0, 50.05, 3.0), (0.65, 0.65, 3.0 / 8))
     assert grid.cells == (38, 77, 8)
     assert grid.ndof == 74070
@@ -38,7 +38,7 @@ def test_rigid_fields_carry_no_force_and_mass_is_the_block_mass():
         assert np.abs(k @ f.astype(float)).max() < 1e-12 * scale
     for c in range(3):
         assert m[comp == c].sum() == pytest.approx(RHO * 24.0)
-    # the operator is genuinely non-symmetric (NUMERICS.md measured 0.53 at thesis size)
+    # the operator is genuinely non-symmetric (0.53 at thesis size, docs/wafda.md)
     assert fdgrid.asymmetry(k, m) > 0.1
 
 

@@ -27,7 +27,7 @@ def test_kb_f_max_of_sinusoid_matches_exact_steady_state(f_hz):
 
 @pytest.mark.parametrize("f_hz", [40.0, 63.0, 80.0])
 def test_kb_f_max_of_sinusoid_is_rms_of_weighted_sine(f_hz):
-    # the NUMERICS.md check a|H(f)|/sqrt(2) within 1 %: holds where the 2f ripple of
+    # the check a|H(f)|/sqrt(2) within 1 % (docs/train_and_rail.md): holds where the 2f ripple of
     # the tau = 0.125 s running RMS is below 1 %, i.e. f > 32 Hz
     a = 1.0e-3
     kb = ind.kb_f_max(_sine(a, f_hz), FS)

@@ -38,7 +38,7 @@ def _receptance_error(dms, M, C, K, dofs=None):
 
 
 def _complex_state_space_eigenvalues(dms, Cd, c):
-    """NUMERICS.md form: (I + D) eta' = Lambda eta over all modes and conjugates."""
+    """docs/modal.md form: (I + D) eta' = Lambda eta over all modes and conjugates."""
     lam = np.concatenate([dms.eigenvalues[~dms.is_real], np.conj(dms.eigenvalues[~dms.is_real]),
                           dms.eigenvalues[dms.is_real]])
     U = np.hstack([dms.shapes[:, ~dms.is_real], np.conj(dms.shapes[:, ~dms.is_real]),
@@ -52,7 +52,7 @@ def _complex_state_space_eigenvalues(dms, Cd, c):
 
 
 def _real_quadratic_eigenvalues(ms, alpha, beta, Cd, c):
-    """NUMERICS.md equivalent real form in undamped modal coordinates q (M = I)."""
+    """docs/modal.md equivalent real form in undamped modal coordinates q (M = I)."""
     w2 = ms.omega_rad_s ** 2
     Cq = np.diag(alpha + beta * w2) + (Cd @ ms.left).T @ np.diag(c) @ (Cd @ ms.shapes)
     return A.companion_eigenvalues(np.eye(w2.size), Cq, np.diag(w2))
@@ -159,7 +159,7 @@ def test_add_dampers_equals_quadratic_eigenproblem(nonsym, pairs):
 
 
 def test_add_dampers_truncated_state_space_and_real_forms_agree():
-    """With truncated modes the two NUMERICS.md forms span the same space: equal eigenvalues."""
+    """With truncated modes the two forms of docs/modal.md span the same space: equal eigenvalues."""
     K, M = _chain(n=12)
     ms = A.modal_set(K, M).select_modes(np.arange(6))
     dms = modal.damp(ms, 0.004, 0.2)

@@ -36,7 +36,7 @@ def test_scale_equals_recomputed_system(nonsym, a, b):
 
 
 def test_scale_then_damp_is_exact_but_eq172_is_not():
-    """NUMERICS.md: with fixed beta, zeta_r changes with omega_r, so Eq. 172 is not exact;
+    """docs/modal.md: with fixed beta, zeta_r changes with omega_r, so Eq. 172 is not exact;
     scaling the undamped modes and damping afterwards is."""
     m = np.linspace(1.0, 2.0, 6)
     K, M = A.chain(m, np.linspace(1e3, 2e3, 5), 30.0)

@@ -13,7 +13,7 @@ PRINTED = {
     "eq201": (st.EQ201, (), ()),
     "eq202": (st.EQ202, (), ()),
 }
-# leading error coefficients c in c h^4 f^(5), re-derived in NUMERICS.md
+# leading error coefficients c in c h^4 f^(5), re-derived (docs/wafda.md)
 LEADING = {"interior": Fraction(-3, 640), "eq199": Fraction(71, 1920), "eq200": Fraction(-127, 42240),
            "eq201": Fraction(-7, 128), "eq202": Fraction(-1, 1920)}
 
@@ -78,7 +78,7 @@ def test_centre_to_node_operators_exact(deg):
 
 
 def test_mirrored_eq200_keeps_the_derivative_sign():
-    """NUMERICS.md: at the far face the value weights flip sign, the -1/22 does not."""
+    """docs/wafda.md: at the far face the value weights flip sign, the -1/22 does not."""
     d, e = st.centre_to_interior_node(N, H)
     assert e.toarray()[-1, 1] == pytest.approx(-1 / 22)
     assert e.toarray()[0, 0] == pytest.approx(-1 / 22)

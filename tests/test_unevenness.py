@@ -1,4 +1,4 @@
-"""Tests of railvib.unevenness (thesis Sec. 2.2; FRA classes of NUMERICS.md)."""
+"""Tests of railvib.unevenness (thesis Sec. 2.2; FRA classes of docs/train_and_rail.md)."""
 
 import numpy as np
 import pytest

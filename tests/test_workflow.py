@@ -1,4 +1,4 @@
-"""The Snakemake workflow: dry runs, caching and what a change reruns (SNAKEMAKE.md).
+"""The Snakemake workflow: dry runs, caching and what a change reruns (docs/snakemake.md).
 
 Runs the ground chain of a tiny ground (tests/data/tiny.yaml) in a copy of the
 workflow, then checks with dry runs that

@@ -2,7 +2,7 @@
 #
 # Vehicle parameters: thesis Table 6-4 (Thalys), 7-4 (Eurostar), 7-5 (freight),
 # 7-6 (ICE), 7-7 (T2000 tram), converted to SI (MN/m -> N/m, kNs/m -> N s/m).
-# Column meaning (NUMERICS.md "Vehicle and contact"; key names carry it):
+# Column meaning (docs/train_and_rail.md "Vehicle tables"; key names carry it):
 #   car_body_mass_kg      mass of ONE car body (whole body, both rails)
 #   bogie_mass_kg         mass of ONE bogie frame
 #   wheelset_mass_kg      mass of ONE wheelset (both wheels; for the T2000
@@ -14,8 +14,8 @@
 # bounce frequencies of 0.66-1.45 Hz for the passenger trains, 1.6 Hz for the
 # freight wagon). railvib.vehicle halves everything for the half (one-rail) model.
 #
-# Layout ("Figures 6-1, 7-3 to 7-6 are missing"): built from NUMERICS.md
-# "Train layouts". Running order, first car first.
+# Layout ("Figures 6-1, 7-3 to 7-6 are missing"): built from the literature
+# (docs/train_and_rail.md "Train layouts"). Running order, first car first.
 #   bodies:  each car body, its row (type), length, and the indices of the
 #            bogies carrying it (2 = spread equally over both, 1 = all on one).
 #   bogies:  each bogie, its row (type: bogie mass, wheelset mass, k1, c1, k2,
@@ -26,7 +26,7 @@
 #   first_axle_from_front_m: distance from the train's front end to its first
 #            axle (only used for the train length and the body extents).
 # Every number marked ASSUMPTION is not printed in the thesis. Bogie lines are
-# tagged [NUMERICS] (position given in NUMERICS.md, from the literature) or
+# tagged [LITERATURE] (position from the literature, docs/train_and_rail.md) or
 # [ASSUMED] (position derived from assumed car lengths / bogie spacings).
 schema_version: 1
 trains:
@@ -34,7 +34,7 @@ trains:
     description: Thalys PBKA high-speed train (TGV Reseau family), 2 traction cars + 8 articulated trailers
     sources:
       - thesis Table 6-4 (after Kouroussis et al. [45]); Table 7-8 (4309 kN, 26 axles)
-      - layout from Degrande & Schillemans (2001) as given in NUMERICS.md "Train layouts"
+      - layout from Degrande & Schillemans (2001), see docs/train_and_rail.md "Train layouts"
     # Table 7-8 check: 2 x (53442 + 2 x 3261 + 4 x 2009) + 2 x 34676 + 6 x 28500
     #   + 2 x (8156 + 2 x 2009) + 7 x (1400 + 2 x 2050) = 439200 kg = 4308.6 kN.
     # The side-car row's bogie (8156 kg) is the side car's own (non-articulated)
@@ -50,7 +50,7 @@ trains:
       central: {car_body_mass_kg: 28500.0, bogie_mass_kg: 1400.0, wheelset_mass_kg: 2050.0,
                k1_n_m_per_wheelset: 1630000.0, c1_n_s_m_per_wheelset: 40000.0,
                k2_n_m_per_bogie: 930000.0, c2_n_s_m_per_bogie: 40000.0}
-    # train length 200.19 m (NUMERICS: 200.19 m)
+    # train length 200.19 m (literature: 200.19 m)
     bodies:
       - {type: traction, length_m: 22.15, bogies: [0, 1]}  # T1, -2.575 .. 19.575 m
       - {type: side, length_m: 21.845, bogies: [2, 3]}  # R1 side car, 19.575 .. 41.42 m
@@ -63,24 +63,24 @@ trains:
       - {type: side, length_m: 21.845, bogies: [9, 10]}  # R8 side car, 153.62 .. 175.465 m
       - {type: traction, length_m: 22.15, bogies: [11, 12]}  # T2, 175.465 .. 197.615 m
     bogies:
-      - {type: traction, centre_m: 1.5, wheelbase_m: 3.0}  # [NUMERICS] T1 front bogie (NUMERICS: axles 0, 3)
-      - {type: traction, centre_m: 15.5, wheelbase_m: 3.0}  # [NUMERICS] T1 rear bogie, 14.0 m behind (axles 14, 17)
-      - {type: side, centre_m: 22.72, wheelbase_m: 3.0}  # [NUMERICS] R1 own bogie (NUMERICS: axles 21.22, 24.22)
-      - {type: central, centre_m: 41.42, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 1 (41.42 + 18.7 x 0, axles +-1.5)
-      - {type: central, centre_m: 60.12, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 2 (41.42 + 18.7 x 1, axles +-1.5)
-      - {type: central, centre_m: 78.82, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 3 (41.42 + 18.7 x 2, axles +-1.5)
-      - {type: central, centre_m: 97.52, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 4 (41.42 + 18.7 x 3, axles +-1.5)
-      - {type: central, centre_m: 116.22, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 5 (41.42 + 18.7 x 4, axles +-1.5)
-      - {type: central, centre_m: 134.92, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 6 (41.42 + 18.7 x 5, axles +-1.5)
-      - {type: central, centre_m: 153.62, wheelbase_m: 3.0}  # [NUMERICS] Jacobs bogie 7 (41.42 + 18.7 x 6, axles +-1.5)
-      - {type: side, centre_m: 172.32, wheelbase_m: 3.0}  # [NUMERICS] R8 own bogie (NUMERICS: axles 170.82, 173.82)
-      - {type: traction, centre_m: 179.54, wheelbase_m: 3.0}  # [NUMERICS] T2 front bogie (axles 178.04, 181.04)
-      - {type: traction, centre_m: 193.54, wheelbase_m: 3.0}  # [NUMERICS] T2 rear bogie (axles 192.04, 195.04)
+      - {type: traction, centre_m: 1.5, wheelbase_m: 3.0}  # [LITERATURE] T1 front bogie (literature: axles 0, 3)
+      - {type: traction, centre_m: 15.5, wheelbase_m: 3.0}  # [LITERATURE] T1 rear bogie, 14.0 m behind (axles 14, 17)
+      - {type: side, centre_m: 22.72, wheelbase_m: 3.0}  # [LITERATURE] R1 own bogie (literature: axles 21.22, 24.22)
+      - {type: central, centre_m: 41.42, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 1 (41.42 + 18.7 x 0, axles +-1.5)
+      - {type: central, centre_m: 60.12, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 2 (41.42 + 18.7 x 1, axles +-1.5)
+      - {type: central, centre_m: 78.82, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 3 (41.42 + 18.7 x 2, axles +-1.5)
+      - {type: central, centre_m: 97.52, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 4 (41.42 + 18.7 x 3, axles +-1.5)
+      - {type: central, centre_m: 116.22, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 5 (41.42 + 18.7 x 4, axles +-1.5)
+      - {type: central, centre_m: 134.92, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 6 (41.42 + 18.7 x 5, axles +-1.5)
+      - {type: central, centre_m: 153.62, wheelbase_m: 3.0}  # [LITERATURE] Jacobs bogie 7 (41.42 + 18.7 x 6, axles +-1.5)
+      - {type: side, centre_m: 172.32, wheelbase_m: 3.0}  # [LITERATURE] R8 own bogie (literature: axles 170.82, 173.82)
+      - {type: traction, centre_m: 179.54, wheelbase_m: 3.0}  # [LITERATURE] T2 front bogie (axles 178.04, 181.04)
+      - {type: traction, centre_m: 193.54, wheelbase_m: 3.0}  # [LITERATURE] T2 rear bogie (axles 192.04, 195.04)
   eurostar:
     description: Eurostar (Class 373) high-speed train, 2 traction cars + 2 half-sets of 9 articulated trailers
     sources:
       - thesis Table 7-4 (after Kouroussis et al. [45]); Table 7-8 (7664 kN, 48 axles)
-      - layout per NUMERICS.md "Train layouts" (traction cars as Thalys; 24 bogies)
+      - layout per docs/train_and_rail.md "Train layouts" (traction cars as Thalys; 24 bogies)
     # ASSUMPTION (mass rows): only the two trailers next to the traction cars (R1,
     # R18) use the side-car row (their own bogie, 9440 kg, is the Eurostar motor
     # bogie); the inner end cars of the half-sets (R9, R10) use the central-car row
@@ -88,7 +88,7 @@ trains:
     # (Side-car rows for R9/R10 as well would give 7935.7 kN, +3.5 %.)
     # ASSUMPTION (geometry): trailer lengths and bogie offsets as the Thalys side
     # (21.845 m, own bogie 3.145 m from the car end) and central (18.7 m) cars,
-    # wheelbase 3.0 m everywhere; gives 393.48 m (NUMERICS: about 393.7 m).
+    # wheelbase 3.0 m everywhere; gives 393.48 m (literature: about 393.7 m).
     first_axle_from_front_m: 2.575  # ASSUMPTION: as Thalys
     car_types:
       traction: {car_body_mass_kg: 54166.0, bogie_mass_kg: 3075.0, wheelset_mass_kg: 2046.0,
@@ -151,11 +151,11 @@ trains:
     description: German Intercity Express (ICE 1 type), 2 traction cars + 6 coaches, all four-axle
     sources:
       - thesis Table 7-6 (after Kouroussis et al. [45]); Table 7-8 (4115 kN, 32 axles)
-      - layout per NUMERICS.md "Train layouts"
+      - layout per docs/train_and_rail.md "Train layouts"
     # Table 7-8 check: 2 x (50000 + 2 x 5154 + 4 x 1600) + 6 x (35000 + 2 x 2840
     #   + 4 x 1750) = 419496 kg = 4115.3 kN. The "side cars" row is the coaches.
     # ASSUMPTION: traction car 20.9 m, bogie centres 11.46 m, wheelbase 3.0 m;
-    # coaches 26.4 m, bogie centres 19.0 m, wheelbase 2.5 m (NUMERICS "about");
+    # coaches 26.4 m, bogie centres 19.0 m, wheelbase 2.5 m (literature: "about");
     # bogie centres symmetric in each car; order T + 6 coaches + T.
     first_axle_from_front_m: 3.22  # ASSUMPTION: (20.9 - 11.46)/2 - 1.5
     car_types:
@@ -197,7 +197,7 @@ trains:
     sources:
       - thesis Table 7-5 (after [54]); Table 7-8 (4638 kN, 24 axles)
     # Table 7-8 check: 6 x (70000 + 2 x 1600 + 4 x 1400) = 472800 kg = 4638.2 kN.
-    # ASSUMPTION (no layout printed): the typical wagon of NUMERICS.md, 17.0 m over
+    # ASSUMPTION (no layout printed): the typical wagon of docs/train_and_rail.md, 17.0 m over
     # buffers, bogie centres 14.0 m, wheelbase 1.8 m (Y25-type bogie), bogies
     # symmetric in the wagon.
     first_axle_from_front_m: 0.6  # ASSUMPTION: (17.0 - 14.0)/2 - 0.9

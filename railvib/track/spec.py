@@ -6,7 +6,7 @@ turned into a frozen :class:`TrackSpec` by :meth:`TrackSpec.from_config`, which
 rejects unknown keys and out-of-range values with a ``ValueError`` naming the
 key, the value and the allowed range.
 
-Geometry conventions (NUMERICS.md): x lateral, x = 0 the track centre line (a
+Geometry conventions (docs/conventions.md): x lateral, x = 0 the track centre line (a
 symmetry plane: the model is the half x >= 0), y along the track from 0 to
 ``length_m``, z vertical and growing DOWNWARDS with z = 0 at the ground surface,
 so the track sits at negative z. Widths in the config are FULL widths as in the

@@ -89,7 +89,7 @@ FIGURES = {
 
 
 # The thesis' figures of KB_F,max and PPV against distance, (KB_F,max, PPV) per study,
-# from their captions (thesis.txt: Figure 7-1 is PPV and 7-2 KB_F,max; from 7-7 on the
+# from their captions (in the thesis Figure 7-1 is PPV and 7-2 KB_F,max; from 7-7 on the
 # KB_F,max figure comes first; 7-9/7-10 repeat 7-7/7-8 by axle load, 7-13 and 7-16 are
 # the unevenness profiles and spectra).
 DISTANCE_FIGURES = {

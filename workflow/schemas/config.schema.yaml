@@ -552,7 +552,7 @@ properties:
 
   unevenness:
     type: object
-    description: rail unevenness (Sec. 2.2; class values from NUMERICS.md)
+    description: rail unevenness (Sec. 2.2; FRA class values, docs/train_and_rail.md)
     additionalProperties: false
     required: [psd_form, k, omega_c_rad_per_m, classes, wavelength_min_m, wavelength_max_m, n_components, seed]
     properties:
