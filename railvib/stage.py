@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 import time
 
 from railvib import __version__
@@ -14,16 +15,51 @@ from railvib.h5io import config_hash
 
 
 def setup_logging(log_path: str | None) -> logging.Logger:
-    """Send railvib's log records (progress of eigen-solver slices, time steps) to the
-    rule's log file, one line each, flushed as written."""
+    """Send a stage's whole story to the rule's log file, one line a record, flushed as
+    written: railvib's log records (progress of eigen-solver slices, time steps), every
+    warning (``TruncationWarning``, ``SpectrumWarning``, numpy's and scipy's
+    ``RuntimeWarning``s; :func:`logging.captureWarnings`) and the traceback of an
+    uncaught exception in the script or in any of its threads (still printed to stderr
+    too, so Snakemake's console shows it). Without a path the records go to stderr.
+
+    Calling it again replaces the handlers it installed before (one log per process).
+    """
+    handler = logging.FileHandler(log_path, mode="w") if log_path else logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
     logger = logging.getLogger("railvib")
     logger.setLevel(logging.INFO)
     for h in list(logger.handlers):
         logger.removeHandler(h)
-    handler = logging.FileHandler(log_path, mode="w") if log_path else logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
     logger.addHandler(handler)
+    # warnings.warn -> logging record of "py.warnings" (file:line: Category: message)
+    logging.captureWarnings(True)
+    wlog = logging.getLogger("py.warnings")
+    for h in [h for h in wlog.handlers if getattr(h, "_railvib_stage", False)]:
+        wlog.removeHandler(h)
+        h.close()
+    handler._railvib_stage = True
+    wlog.addHandler(handler)
+    wlog.propagate = False
+    sys.excepthook = _log_uncaught
+    threading.excepthook = _log_uncaught_in_thread
     return logger
+
+
+def _log_uncaught(exc_type, exc, tb):
+    """sys.excepthook of a stage: the traceback into the log, then the default hook."""
+    if not issubclass(exc_type, KeyboardInterrupt):
+        logging.getLogger("railvib").critical("uncaught %s: the stage failed", exc_type.__name__,
+                                              exc_info=(exc_type, exc, tb))
+    sys.__excepthook__(exc_type, exc, tb)
+
+
+def _log_uncaught_in_thread(args):
+    """threading.excepthook of a stage: the thread's traceback into the log, then the default."""
+    if args.exc_type is not SystemExit:
+        name = args.thread.name if args.thread is not None else "?"
+        logging.getLogger("railvib").critical("uncaught %s in thread %s", args.exc_type.__name__, name,
+                                              exc_info=(args.exc_type, args.exc_value, args.exc_traceback))
+    threading.__excepthook__(args)
 
 
 def provenance(stage: str, section: dict, code: str | None = None, **extra) -> dict:
