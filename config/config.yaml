@@ -15,14 +15,14 @@
 # write `1.0e+9` / `4.0e-4`. validate_config rejects such strings with a hint.
 #
 # STRUCTURE (top-level keys)
-#   --- resolution sections: the ONLY sections that differ between this file and
-#       config/thesis.yaml (tests/test_config.py checks it) -----------------------
+#   --- resolution sections: the ONLY sections config/thesis.yaml changes (it is an
+#       overlay holding just those keys; tests/test_config.py checks it) ----------
 #   preset              name of the resolution preset: default | thesis
 #   mesh_study          Sec. 4.6 mesh-size comparison of one soil block (Figs 4-5, 4-6)
 #   ground_mesh         FD grid of the ground used by the chain, and the mode cut-offs
 #   track_mesh          FE track element size and mode cut-off
 #   solver              eigen-solver settings (placeholder, filled by the FD engineer)
-#   --- shared tables: the thesis' inputs, identical in every preset ---------------
+#   --- shared tables: the thesis' inputs, written here only, shared by every preset
 #   time                Sec. 5.6 time step and duration
 #   frequency_limits_hz Sec. 5.6/5.7 the thesis' own mode cut-offs (for reference;
 #                       the chain uses ground_mesh.f_max_hz / track_mesh.f_max_hz)
@@ -55,7 +55,8 @@
 #                       (schema enum); case labels are lowercase identifiers
 #                       (Snakemake wildcards).
 #
-# DEFAULT vs THESIS resolution (see the comments in each resolution section):
+# DEFAULT vs THESIS resolution (see the comments in each resolution section; the
+# thesis preset is the overlay config/thesis.yaml, `--configfile config/thesis.yaml`):
 #   mesh_study   10 x 20 x 2 m, spacings 1.0-2.0 m, modes to 60 Hz
 #                (thesis: 25 x 50.05 x 2 m, spacings 0.5-2.0 m, modes to 100 Hz)
 #   ground_mesh  25 x 20.15 m plan, 1.0 m spacing, mode cut-offs x 0.4
@@ -151,7 +152,7 @@ ground_mesh:
 # (lowest +13 %, fifth +18 %; 0.40 m: +9.5 %, +12 %).
 track_mesh:
   element_size_m: 0.2             # thesis 0.10 m (Sec. 5.3)
-  embankment_element_size_m: 0.5  # embankment block (Table 7-12); absent = element_size_m (config/thesis.yaml)
+  embankment_element_size_m: 0.5  # embankment block (Table 7-12); absent = element_size_m; the thesis overlay keeps this value
   f_max_hz: 44.0                  # track FE modes kept; thesis value assumed 110 Hz
 
 # Eigen-solver settings: filled by the FD engineer (dense_limit, slice_modes, ...).

@@ -1,8 +1,9 @@
 """Configuration: loading, validation and per-case resolution.
 
-The configuration (``config/config.yaml``, the small DEFAULT preset, and
-``config/thesis.yaml``, the thesis' own resolution) carries every input table of the
-thesis; its layout is documented at the top of ``config/config.yaml`` and in
+The configuration (``config/config.yaml``, the small DEFAULT preset, with
+``config/thesis.yaml``, the thesis' own resolution, an overlay deep-merged over it by
+Snakemake's ``--configfile``) carries every input table of the thesis; its layout is
+documented at the top of ``config/config.yaml`` and in
 ``workflow/schemas/config.schema.yaml``.
 
 Snakemake imports this module while it parses the workflow, so it must stay cheap:
@@ -112,8 +113,9 @@ STUDY_NAMES = (
     "trench",
 )
 
-#: Top-level sections that may differ between presets; everything else is a shared
-#: thesis table and must be identical in config/config.yaml and config/thesis.yaml.
+#: Top-level sections that may differ between presets (the only ones the overlay
+#: config/thesis.yaml holds); everything else is a shared thesis table, written once in
+#: config/config.yaml.
 RESOLUTION_KEYS = ("preset", "mesh_study", "ground_mesh", "track_mesh", "solver")
 
 #: Optional run settings (not thesis data), also excluded from the shared tables.

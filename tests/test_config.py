@@ -42,8 +42,10 @@ def cfg_default():
 
 
 @pytest.fixture(scope="module")
-def cfg_thesis():
-    return load_config(THESIS)
+def cfg_thesis(cfg_default):
+    """The thesis preset as the workflow sees it: the overlay config/thesis.yaml deep-merged
+    over config/config.yaml (what Snakemake does with --configfile config/thesis.yaml)."""
+    return validate_config(deep_merge(cfg_default, load_config(THESIS, validate=False)))
 
 
 @pytest.fixture
@@ -72,6 +74,42 @@ def test_only_resolution_sections_differ(cfg_default, cfg_thesis):
     differing = {k for k in cfg_default if cfg_default[k] != cfg_thesis[k]}
     assert differing <= set(RESOLUTION_KEYS)
     assert {"mesh_study", "ground_mesh", "track_mesh"} <= differing
+
+
+def _leaves(node, path=()):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _leaves(value, path + (key,))
+    else:
+        yield path, node
+
+
+def test_thesis_overlay_holds_only_the_resolution_keys_it_changes(cfg_default):
+    """Issue 24 item 7: config/thesis.yaml is an overlay; each of its values replaces a
+    default of a resolution section (none repeats the default, none adds a key)."""
+    overlay = load_config(THESIS, validate=False)
+    assert overlay["preset"] == "thesis"
+    assert set(overlay) <= set(RESOLUTION_KEYS), sorted(set(overlay) - set(RESOLUTION_KEYS))
+    leaves = list(_leaves(overlay))
+    assert len(leaves) >= 10
+    for path, value in leaves:
+        node = cfg_default
+        for key in path:
+            assert isinstance(node, dict) and key in node, f"{'.'.join(path)} is not a key of config/config.yaml"
+            node = node[key]
+        assert node != value, f"{'.'.join(path)} repeats the default's value {value!r}"
+
+
+def test_shared_tables_exist_once():
+    """Every key outside the resolution sections (the thesis' tables) is written in one
+    config file only, config/config.yaml, so a table fixed there is fixed for every preset."""
+    raw = {p.name: yaml.safe_load(p.read_text()) for p in sorted((ROOT / "config").glob("*.yaml"))}
+    assert {"config.yaml", "thesis.yaml"} <= set(raw)
+    shared = shared_tables(raw["config.yaml"])
+    assert {"soils", "tracks", "studies", "reference", "receivers", "unevenness", "contact"} <= set(shared)
+    for key in shared:
+        holders = [name for name, cfg in raw.items() if key in cfg]
+        assert holders == ["config.yaml"], (key, holders)
 
 
 def test_thesis_preset_is_the_thesis_resolution(cfg_thesis):

@@ -202,6 +202,27 @@ def test_damping_cases_get_their_own_ground_file(plan_dir):
     assert len(set(runs.values())) == 4, runs
 
 
+def test_thesis_overlay_is_deep_merged_over_the_default(plan_dir):
+    """Issue 24 item 7: config/thesis.yaml holds only the resolution keys it changes;
+    Snakemake merges it over the Snakefile's config/config.yaml key by key, so the
+    workflow sees the default's tables with the thesis' resolution."""
+    sys.path.insert(0, str(REPO))
+    from railvib import config as rvconfig
+
+    probe = plan_dir / "probe_config.smk"
+    probe.write_text('configfile: "config/config.yaml"\n'
+                     "import json\n"
+                     'print("CONFIG=" + json.dumps(config, sort_keys=True))\n')
+    res = subprocess.run([sys.executable, "-m", "snakemake", "-s", probe.name, "--configfile", "config/thesis.yaml",
+                          "-n", "--quiet"], cwd=plan_dir, capture_output=True, text=True, timeout=300)
+    seen = yaml.safe_load(re.search(r"^CONFIG=(.*)$", res.stdout + res.stderr, re.M).group(1))
+    base = rvconfig.load_config(REPO / "config" / "config.yaml")
+    overlay = rvconfig.load_config(REPO / "config" / "thesis.yaml", validate=False)
+    assert seen == rvconfig.deep_merge(base, overlay)
+    assert seen["ground_mesh"]["spacing_m"] == 0.65 and seen["ground_mesh"]["size_x_m"] == base["ground_mesh"]["size_x_m"]
+    assert seen["soils"] == base["soils"] and "soils" not in overlay
+
+
 def test_damping_study_plans_one_damping_job_per_beta(plan_dir):
     res = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-F", "--quiet", "rules", "--",
                           "results/studies/damping_ratio/indicators.csv"],
