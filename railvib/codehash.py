@@ -146,27 +146,9 @@ def _data_files(strings, root: Path) -> list[Path]:
 
 
 def import_closures(scripts, root: Path) -> dict[str, list[str]]:
-    """Every ``railvib`` module that each script can execute, keyed by the script's stem.
-
-    Parameters
-    ----------
-    scripts : iterable of Path
-        Workflow scripts (``workflow/scripts/*.py``).
-    root : Path
-        The directory holding the ``railvib`` package (the repository).
-
-    Returns
-    -------
-    dict
-        ``{stem: sorted module names}``, the package ``railvib`` itself included.
-
-    Raises
-    ------
-    FileNotFoundError
-        If a script does not exist.
-    SyntaxError
-        If a script or a module in its closure is not valid Python.
-    """
+    """Every ``railvib`` module that each script can execute, as ``{stem: sorted module
+    names}`` (the package ``railvib`` itself included); arguments and errors as for
+    :func:`script_code_hashes`, whose hashes are taken over these modules."""
     sources = _Sources(root)
     return {Path(s).stem: sources.closure(Path(s)) for s in sorted(scripts)}
 
@@ -188,6 +170,13 @@ def script_code_hashes(scripts, root: Path) -> dict[str, str]:
         names and code digests of the script's import closure and the bytes of the
         package data files its modules name. The script itself is not in it (Snakemake's
         own code trigger covers the script).
+
+    Raises
+    ------
+    FileNotFoundError
+        If a script does not exist.
+    SyntaxError
+        If a script or a module in its closure is not valid Python (naming the file).
     """
     sources = _Sources(root)
     return {Path(s).stem: sources.code_hash(Path(s)) for s in sorted(scripts)}
