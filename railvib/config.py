@@ -73,6 +73,7 @@ __all__ = [
     "RUN_KEYS",
     "STUDY_NAMES",
     "case_config",
+    "check_config_files",
     "deep_merge",
     "grid_spacing",
     "load_config",
@@ -118,8 +119,10 @@ STUDY_NAMES = (
 #: config/config.yaml.
 RESOLUTION_KEYS = ("preset", "mesh_study", "ground_mesh", "track_mesh", "solver")
 
-#: Optional run settings (not thesis data), also excluded from the shared tables.
-RUN_KEYS = ("results_dir", "logs_dir")
+#: Optional run settings (not thesis data), also excluded from the shared tables. None:
+#: the stage files are always under results/ and the logs under logs/ (the former
+#: results_dir and logs_dir keys were accepted and ignored, so they were removed).
+RUN_KEYS: tuple = ()
 
 DEFAULT_MIN_POINTS_PER_WAVELENGTH = 2.0
 MIN_NZ_CELLS = 5
@@ -190,7 +193,23 @@ def _load_yaml(path: Path) -> Any:
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML: {exc}") from exc
+        mark = getattr(exc, "problem_mark", None)
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        what = " ".join(str(x) for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x)
+        raise ConfigError(f"{path}{where}: invalid YAML: {what or exc}") from exc
+
+
+def check_config_files(paths) -> None:
+    """Read each YAML config file with the project's loader: a duplicate key, a YAML error
+    or a file that is empty or not a mapping raises :class:`ConfigError` naming the file
+    and the line. Snakemake loads ``--configfile`` files itself (the last of two equal
+    keys wins there); the workflow calls this on ``workflow.configfiles``."""
+    for path in paths:
+        path = Path(path)
+        data = _load_yaml(path)
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: a config file must be a mapping of keys at the top level; got "
+                              f"{'an empty file' if data is None else type(data).__name__}")
 
 
 def load_config(path: str | Path, *, validate: bool = True) -> dict:
@@ -846,6 +865,54 @@ def _check_studies(cfg: Mapping, resolved: dict[str, dict], problems: list[str])
             )
 
 
+def _non_finite(node: Any, path: tuple = ()) -> Iterator[str]:
+    """Key paths of the non-finite numbers (inf, nan) under ``node``."""
+    if isinstance(node, float) and not math.isfinite(node):
+        yield (f"{_fmt_path(path)} = {node!r}: not a finite number; allowed: a finite number (YAML reads "
+               f"1.0e+400 as inf and .nan / .inf as nan / inf)")
+    elif isinstance(node, Mapping):
+        for k, v in node.items():
+            yield from _non_finite(v, path + (k,))
+    elif isinstance(node, (list, tuple)):
+        for i, v in enumerate(node):
+            yield from _non_finite(v, path + (i,))
+
+
+@functools.lru_cache(maxsize=32)
+def _def_validator(schema_path: str, name: str):
+    """A validator of one ``$defs`` entry of the schema (for the resolved cases)."""
+    full = _schema_validator(schema_path)
+    sub = {"$ref": f"#/$defs/{name}", "$defs": full.schema["$defs"]}
+    return type(full)(sub)
+
+
+def _check_resolved_cases(cfg: Mapping, resolved: list[tuple[str, dict]], schema_path: Path,
+                          problems: list[str]) -> None:
+    """Every case after its overrides, soil_scale / soil_set and table selections passes the
+    same schema checks (ranges, types) and finiteness as the base config's tables."""
+    seen = set()
+    key = str(Path(schema_path).resolve())
+    for where, res in resolved:
+        if where == "reference":
+            continue
+        soil = {k: v for k, v in res["soil"].items() if k not in ("name", "modifiers")}
+        track = {k: v for k, v in res["track"].items()
+                 if k not in ("name", "variants", "embankment", "under_sleeper_pad", "under_ballast_mat")}
+        mods = res["soil"]["modifiers"]
+        for what, name, obj in ((f"soils.{res['soil']['name']} after its soil_scale/soil_set", "soil", soil),
+                                (f"tracks.layouts.{res['track']['name']} with its selections", "track_layout",
+                                 track)):
+            if name == "soil" and not (mods["soil_scale"] or mods["soil_set"]):
+                continue
+            tag = (name, repr(obj))
+            if tag in seen:
+                continue
+            seen.add(tag)
+            found = list(_non_finite(obj))
+            found += sorted(_format_schema_error(e) for e in _def_validator(key, name).iter_errors(obj))
+            problems += [f"{where} ({what}): {msg}" for msg in found]
+
+
 def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapping:
     """Validate ``cfg`` against the JSON Schema, then run the cross-field checks.
 
@@ -855,6 +922,7 @@ def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapp
     if not isinstance(cfg, Mapping):
         raise ConfigError(f"<config>: must be a mapping, got {type(cfg).__name__}")
     schema_path = Path(schema_path) if schema_path is not None else DEFAULT_SCHEMA_PATH
+    _raise(list(_non_finite(cfg)))
     _raise(_schema_check(cfg, schema_path))
 
     problems: list[str] = []
@@ -865,6 +933,9 @@ def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapp
 
     resolved_list = list(_iter_resolved(cfg, problems))
     resolved = dict(resolved_list)
+    case_problems: list[str] = []
+    _check_resolved_cases(cfg, resolved_list, schema_path, case_problems)
+    _raise(problems + case_problems if case_problems else [])   # the checks below assume in-range cases
 
     soils: list[tuple[str, dict]] = [(f"soils.{n}", s) for n, s in cfg["soils"].items()]
     for where, res in resolved_list:
@@ -882,3 +953,31 @@ def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapp
     _check_studies(cfg, resolved, problems)
     _raise(problems)
     return cfg
+
+
+def main(argv=None) -> int:
+    """``python -m railvib.config FILE [FILE ...]``: check config files as the workflow does
+    (YAML errors and duplicate keys with file and line, then the merged config's
+    validation), for the errors Snakemake reports without a line (it reads --configfile
+    files before the workflow runs)."""
+    import sys
+
+    paths = list(sys.argv[1:] if argv is None else argv)
+    if not paths:
+        print("usage: python -m railvib.config config/config.yaml [overlay.yaml ...]", file=sys.stderr)
+        return 2
+    try:
+        check_config_files(paths)
+        merged: dict = {}
+        for path in paths:
+            merged = deep_merge(merged, _load_yaml(Path(path)))
+        validate_config(merged)
+    except ConfigError as exc:
+        print(f"invalid configuration: {exc}", file=sys.stderr)
+        return 1
+    print(f"configuration OK: {', '.join(paths)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -101,7 +101,8 @@ def distance_figure(rows: list[dict], quantity: str, *, direction: str = "z", ca
     ax.set_ylabel(f"{name}, {comp} ({unit})")
     if quantity != "vdb_db":
         ax.set_ylim(bottom=0.0)
-    ax.set_title(title or f"{name} against distance")
+    # the title is the study's free-text description: shown as written, never as mathtext
+    ax.set_title((title or f"{name} against distance").replace("$", r"\$"))
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     return fig

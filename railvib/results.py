@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 
 import numpy as np
 
 from railvib import indicators
 
 __all__ = ["COLUMNS", "HEALTH_COLUMNS", "STUDY_COLUMNS", "indicator_rows", "response_health", "study_rows",
-           "write_rows", "read_rows"]
+           "write_rows", "read_rows", "TableError"]
 
 COLUMNS = ("case", "distance_m", "direction", "ppv_m_s", "kbfmax_m_s", "vdb_db")
 HEALTH_COLUMNS = ("contact_loss_flag", "contact_loss_fraction", "peak_to_static")
@@ -96,7 +97,7 @@ def response_health(path) -> dict:
     return health
 
 
-def study_rows(cases, indicator_paths, response_paths) -> list[dict]:
+def study_rows(cases, indicator_paths, response_paths, rows_per_case: int | None = None) -> list[dict]:
     """Rows of a study table: each case's indicator rows with its response health.
 
     Parameters
@@ -105,6 +106,8 @@ def study_rows(cases, indicator_paths, response_paths) -> list[dict]:
         Case labels, in table order.
     indicator_paths, response_paths : sequence of path, (n_cases,)
         Each case's ``<run>_indicators.csv`` and ``<run>.h5``.
+    rows_per_case : int, optional
+        Rows each indicator file must have (receivers x directions; :func:`read_rows`).
 
     Returns
     -------
@@ -122,7 +125,7 @@ def study_rows(cases, indicator_paths, response_paths) -> list[dict]:
         extra = {"contact_loss_flag": int(bool(h["contact_loss_flag"])),
                  "contact_loss_fraction": float(h["contact_loss_fraction"]),
                  "peak_to_static": float(h["peak_to_static"])}
-        rows += [dict(r, case=case, **extra) for r in read_rows(ind_path)]
+        rows += [dict(r, case=case, **extra) for r in read_rows(ind_path, rows_per_case)]
     return rows
 
 
@@ -145,15 +148,60 @@ def write_rows(rows: list[dict], path=None, columns=COLUMNS) -> str:
     return text
 
 
-def read_rows(path) -> list[dict]:
-    """Rows of a CSV written by :func:`write_rows` (numbers as float, ``contact_loss_flag`` as int)."""
-    with open(path) as fh:
-        out = []
-        for r in csv.DictReader(fh):
-            for k in ("distance_m", "ppv_m_s", "kbfmax_m_s", "vdb_db", "contact_loss_fraction", "peak_to_static"):
-                if k in r:
-                    r[k] = float(r[k])
-            if "contact_loss_flag" in r:
-                r["contact_loss_flag"] = int(r["contact_loss_flag"])
-            out.append(r)
+class TableError(ValueError):
+    """An indicator table that is not what the workflow wrote (header, row count, numbers)."""
+
+
+_FLOAT_COLUMNS = ("distance_m", "ppv_m_s", "kbfmax_m_s", "vdb_db", "contact_loss_fraction", "peak_to_static")
+_NON_NEGATIVE = ("distance_m", "ppv_m_s", "kbfmax_m_s", "contact_loss_fraction", "peak_to_static")
+
+
+def read_rows(path, n_rows: int | None = None, rebuild: str = "indicators") -> list[dict]:
+    """Rows of a CSV written by :func:`write_rows` (numbers as float, ``contact_loss_flag`` as int),
+    checked: the header is :data:`COLUMNS` or :data:`STUDY_COLUMNS`, every row has every
+    column, directions are x, y or z, numbers are finite (velocities and distances >= 0),
+    and, if ``n_rows`` is given, there are exactly ``n_rows`` rows.
+
+    Raises
+    ------
+    TableError
+        Naming the file, the line and what is wrong, and the rule to rerun (``rebuild``).
+    """
+    hint = f"; rebuild it: `snakemake --forcerun {rebuild} <target>`"
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            lines = list(reader)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise TableError(f"{path}: cannot be read as an indicator table ({exc}){hint}") from None
+    if header is None or tuple(header) not in (COLUMNS, STUDY_COLUMNS):
+        raise TableError(f"{path}: header {header} is not an indicator table's: expected {list(COLUMNS)} or "
+                         f"{list(STUDY_COLUMNS)}{hint}")
+    out = []
+    for lineno, fields in enumerate(lines, start=2):
+        if len(fields) != len(header):
+            raise TableError(f"{path}, line {lineno}: {len(fields)} fields, expected {len(header)} ({fields}){hint}")
+        r = dict(zip(header, fields))
+        if r["direction"] not in DIRECTIONS:
+            raise TableError(f"{path}, line {lineno}: direction {r['direction']!r}, expected one of {DIRECTIONS}{hint}")
+        for k in _FLOAT_COLUMNS:
+            if k not in r:
+                continue
+            try:
+                x = float(r[k])
+            except ValueError:
+                x = math.nan
+            if not math.isfinite(x) or (k in _NON_NEGATIVE and x < 0):
+                raise TableError(f"{path}, line {lineno}: {k} = {r[k]!r}, expected a finite number"
+                                 f"{' >= 0' if k in _NON_NEGATIVE else ''}{hint}")
+            r[k] = x
+        if "contact_loss_flag" in r:
+            if r["contact_loss_flag"] not in ("0", "1"):
+                raise TableError(f"{path}, line {lineno}: contact_loss_flag = {r['contact_loss_flag']!r}, expected "
+                                 f"0 or 1{hint}")
+            r["contact_loss_flag"] = int(r["contact_loss_flag"])
+        out.append(r)
+    if n_rows is not None and len(out) != n_rows:
+        raise TableError(f"{path}: {len(out)} rows, expected {n_rows} (receivers x directions{', x cases' if tuple(header) == STUDY_COLUMNS else ''}){hint}")
     return out

@@ -157,10 +157,12 @@ def test_studies_enumerated_and_complete(cfg_default):
         case_config(cfg_default, study, case)  # every case resolves
 
 
-def test_run_settings_allowed(cfg):
-    cfg["results_dir"] = "results/default"
-    cfg["logs_dir"] = "logs/default"
-    validate_config(cfg)
+@pytest.mark.parametrize("key", ["results_dir", "logs_dir"])
+def test_ignored_run_settings_refused(cfg, key):
+    """Issue 23 item 10: results_dir and logs_dir were accepted and ignored."""
+    cfg[key] = "elsewhere"
+    with pytest.raises(ConfigError, match=rf"unknown key\(s\) '{key}'"):
+        validate_config(cfg)
 
 
 def test_config_module_imports_no_heavy_packages():

@@ -158,3 +158,353 @@ def test_damaged_input_gets_the_rebuild_hint(tmp_path):
     with pytest.raises(h5io.StageFileError, match=r"not a readable HDF5 .*\(read by rule damp_ground\); rebuild it: "
                        r"`snakemake --forcerun fix_ground"):
         verify.check_stage_file(path, exp, "damp_ground")
+
+
+# ------------------------------------------------------------------ indicator tables (results.read_rows)
+def _csv(tmp_path, n=6):
+    from railvib import results
+
+    rows = [dict(case="", distance_m=5.0 + i // 3, direction="xyz"[i % 3], ppv_m_s=1e-3, kbfmax_m_s=5e-4,
+                 vdb_db=90.0) for i in range(n)]
+    path = tmp_path / "r_indicators.csv"
+    results.write_rows(rows, path)
+    return path
+
+
+@pytest.mark.parametrize("text, match", [
+    ("garbage,,,\n", r"header \['garbage', '', '', ''\] is not an indicator table's"),
+    ("", r"header None is not"),
+    (None, r"4 rows, expected 6 \(receivers x directions\)"),
+    ("nan", r"line 3: ppv_m_s = 'nan', expected a finite number >= 0"),
+    ("neg", r"line 3: kbfmax_m_s = '-1', expected a finite number >= 0"),
+    ("dir", r"line 3: direction 'w', expected one of"),
+    ("short", r"line 3: 5 fields, expected 6"),
+])
+def test_bad_indicator_table_refused(tmp_path, text, match):
+    from railvib import results
+
+    path = _csv(tmp_path)
+    lines = path.read_text().splitlines()
+    if text is None:
+        path.write_text("\n".join(lines[:5]) + "\n")
+    elif text == "nan":
+        lines[2] = lines[2].replace("0.001", "nan", 1)
+    elif text == "neg":
+        lines[2] = ",".join(lines[2].split(",")[:4] + ["-1"] + lines[2].split(",")[5:])
+    elif text == "dir":
+        lines[2] = lines[2].replace(",y,", ",w,")
+    elif text == "short":
+        lines[2] = lines[2].rsplit(",", 1)[0]
+    else:
+        path.write_text(text)
+    if text in ("nan", "neg", "dir", "short"):
+        path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(results.TableError, match=r"r_indicators\.csv.*" + match + r".*--forcerun indicators"):
+        results.read_rows(path, n_rows=6)
+    assert len(results.read_rows(_csv(tmp_path), n_rows=6)) == 6
+
+
+# ------------------------------------------------------------------ config: cases, non-finite numbers, files
+@pytest.fixture(scope="module")
+def cfg0():
+    from railvib import config as rvconfig
+
+    return rvconfig.load_config(REPO / "config" / "config.yaml")
+
+
+def _numeric_leaves(node, path=()):
+    if isinstance(node, bool):
+        return
+    if isinstance(node, (int, float)):
+        yield path
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _numeric_leaves(v, path + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _numeric_leaves(v, path + (i,))
+
+
+def _set_path(cfg, path, value):
+    import copy
+
+    out = copy.deepcopy(cfg)
+    node = out
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    return out
+
+
+def _key_text(path):
+    from railvib.config import _fmt_path
+
+    return _fmt_path(path)
+
+
+def test_fuzz_non_finite_numbers_refused_naming_the_key(cfg0):
+    """Every number of the default config set to inf or nan is refused, naming its key
+    (inf gave ZeroDivisionError in common.smk, nan was blamed on the mesh spacing)."""
+    from railvib.config import ConfigError, validate_config
+
+    leaves = list(_numeric_leaves(cfg0))
+    assert len(leaves) > 200
+    for path in leaves:
+        for value in (float("inf"), float("nan")):
+            with pytest.raises(ConfigError, match=re.escape(f"{_key_text(path)} = {value!r}: not a finite number")):
+                validate_config(_set_path(cfg0, path, value))
+
+
+def test_fuzz_numbers_as_strings_refused_naming_the_key(cfg0):
+    from railvib.config import ConfigError, validate_config
+
+    rng = np.random.default_rng(23)
+    leaves = list(_numeric_leaves(cfg0))
+    for k in rng.choice(len(leaves), 25, replace=False):
+        path = leaves[k]
+        with pytest.raises(ConfigError, match=re.escape(_key_text(path))):
+            validate_config(_set_path(cfg0, path, "1e9"))
+
+
+@pytest.mark.parametrize("override, match", [
+    ({"soil_scale": {"rayleigh_beta_s": 1.0e+6}},
+     r"studies\.damping_ratio\.cases\.\w+ \(soils\.reference after its soil_scale/soil_set\): "
+     r"layers\[0\]\.rayleigh_beta_s = 400\.0: 400\.0 is greater than the maximum of 0\.1"),
+    ({"soil_scale": {"thickness_m": 1.0e+3}}, r"\): layers\[0\]\.thickness_m = 3000\.0: 3000\.0 is greater than the "
+                                              r"maximum of 1000"),
+    ({"soil_scale": {"thickness_m": 1.0e+308}}, r"\): layers\[0\]\.thickness_m = inf: not a finite number"),
+])
+def test_resolved_case_checked_like_the_base_config(cfg0, override, match):
+    """Issue 23 item 3: soil_scale.rayleigh_beta_s 1e6 ran with beta = 400 s."""
+    from railvib.config import ConfigError, validate_config
+
+    case = next(iter(cfg0["studies"]["damping_ratio"]["cases"]))
+    bad = _set_path(cfg0, ("studies", "damping_ratio", "cases", case), override)
+    with pytest.raises(ConfigError, match=match):
+        validate_config(bad)
+
+
+def test_config_files_named_with_the_line(tmp_path):
+    from railvib import config as rvconfig
+
+    (tmp_path / "dup.yaml").write_text("time:\n  step_s: 0.001\n  step_s: 0.002\n")
+    (tmp_path / "syn.yaml").write_text("time:\n  step_s: [0.001\n")
+    (tmp_path / "empty.yaml").write_text("")
+    with pytest.raises(rvconfig.ConfigError, match=r"dup\.yaml: duplicate key 'step_s' at line 3"):
+        rvconfig.check_config_files([tmp_path / "dup.yaml"])
+    with pytest.raises(rvconfig.ConfigError, match=r"syn\.yaml, line 3, column 1: invalid YAML"):
+        rvconfig.check_config_files([tmp_path / "syn.yaml"])
+    with pytest.raises(rvconfig.ConfigError, match=r"empty\.yaml: a config file must be a mapping.*empty file"):
+        rvconfig.check_config_files([tmp_path / "empty.yaml"])
+    res = subprocess.run([sys.executable, "-m", "railvib.config", str(REPO / "config" / "config.yaml"),
+                          str(tmp_path / "syn.yaml")], capture_output=True, text=True, cwd=REPO)
+    assert res.returncode == 1 and "syn.yaml, line 3, column 1" in res.stderr, res.stderr
+    res = subprocess.run([sys.executable, "-m", "railvib.config", str(REPO / "config" / "config.yaml"),
+                          str(REPO / "tests" / "data" / "tiny.yaml")], capture_output=True, text=True, cwd=REPO)
+    assert res.returncode == 0, res.stderr
+
+
+def test_free_text_title_drawn_as_written(tmp_path):
+    """A study description with math markup crashed the plot rule after the response ran."""
+    from railvib.plotting import distance_figure, save_figure
+
+    rows = [dict(case="a", distance_m=d, direction="z", ppv_m_s=1e-3, kbfmax_m_s=5e-4, vdb_db=90.0)
+            for d in (5.0, 7.0)]
+    fig = distance_figure(rows, "ppv_m_s", title=r"Reference {ground} $\undefinedmacro$ 5 $")
+    save_figure(fig, tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 1000
+
+
+# ------------------------------------------------------------------ workflow probes (tiny ground)
+needs_snakemake = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
+TARGET = "study_reference"
+
+
+def _snake(wd: Path, *args, check=True, configs=("config/config.yaml", "tiny.yaml"), timeout=900):
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", *configs, *args]
+    res = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, timeout=timeout)
+    if check and res.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
+    return res
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """The tiny ground's reference study, run once (about a minute on 2 cores)."""
+    wd = tmp_path_factory.mktemp("trust")
+    for name in ("Snakefile", "workflow", "config", "railvib"):
+        src = REPO / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
+    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    _snake(wd, "-c2", "--", TARGET)
+    return wd
+
+
+@pytest.fixture
+def probe(run_dir, tmp_path):
+    """A copy of the finished run (metadata and mtimes kept), for one probe to spoil."""
+    wd = tmp_path / "wd"
+    shutil.copytree(run_dir, wd, symlinks=True)
+    return wd
+
+
+def _one(wd: Path, pattern: str) -> Path:
+    found = sorted(wd.glob(pattern))
+    assert len(found) == 1, (pattern, found)
+    return found[0]
+
+
+def _table(wd: Path) -> bytes:
+    return (wd / "results" / "studies" / "reference" / "indicators.csv").read_bytes()
+
+
+def _refused(res, *patterns):
+    text = res.stdout + res.stderr
+    assert res.returncode != 0, text[-3000:]
+    for pat in patterns:
+        assert re.search(pat, text), (pat, text[-4000:])
+
+
+@needs_snakemake
+def test_finished_run_records_what_the_workflow_expects(run_dir):
+    """Every stage file of the run is the one its readers expect (no false alarm), and a
+    valid file under another stage file's name is not (what a swap would pass off)."""
+    probe_smk = run_dir / "probe_expect.smk"
+    probe_smk.write_text(
+        'include: "Snakefile"\n'
+        "import json, glob\n"
+        'print("EXPECT=" + json.dumps({p: stage_expectation(p) for p in sorted(glob.glob("results/**/*.h5", '
+        'recursive=True))}))\n')
+    res = _snake(run_dir, "-s", "probe_expect.smk", "-n", "--quiet", "rules", "--", TARGET)
+    expect = yaml.safe_load(re.search(r"^EXPECT=(.*)$", res.stdout + res.stderr, re.M).group(1))
+    stages = {e["stage"] for e in expect.values() if e}
+    assert {"layer_eigen", "scale_layer", "fix_ground", "damp_ground", "boundary_damp_ground", "track_modes",
+            "damp_track", "rail_flexibility", "couple_track", "irf", "response"} <= stages, stages
+    for path, exp in expect.items():
+        assert exp is not None, path
+        verify.check_stage_file(run_dir / path, exp)
+    layer1, layer2 = (p for p in sorted(expect) if re.search(r"/layer[12]\.h5$", p))
+    with pytest.raises(verify.StageMismatch, match=r"layer2\.h5 is not the file .*records config hash"):
+        verify.check_stage_file(run_dir / layer2, expect[layer1])
+
+
+@needs_snakemake
+def test_swapped_layer_stops_the_reader(probe):
+    layer1 = _one(probe, "results/ground/*/layer1.h5")
+    shutil.copy(layer1.with_name("layer2.h5"), layer1)             # as `cp` does: a new mtime
+    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+             r"layer1\.h5 is not the file the workflow expects \(read by rule fix_ground\)",
+             r"records config hash \w+ \(section .*\"name\": \"layer_2\"", r"expected \w+ from the current config",
+             r"snakemake --forcerun scale_layer <target>")
+
+
+@needs_snakemake
+def test_tampered_layer_stops_the_reader(probe):
+    with h5py.File(_one(probe, "results/ground/*/layer1.h5"), "a") as h5:
+        h5["freq_hz"][10:] *= 2
+    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+             r"layer1\.h5 has been modified or damaged since it was written: the checksum of freq_hz differs",
+             r"--forcerun scale_layer")
+
+
+@needs_snakemake
+def test_tampered_response_refused_and_rebuilt(probe):
+    """Velocities x 10 in the response file: the indicators job refuses it; rebuilt with the
+    command the message gives, the table is the original one."""
+    resp = _one(probe, "results/response/r*.h5")
+    with h5py.File(resp, "a") as h5:
+        h5["receiver_velocity_m_s"][...] *= 10
+    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+             r"r\w+\.h5 has been modified or damaged .*receiver_velocity_m_s .*\(read by rule indicators\)",
+             r"--forcerun response")
+    before = _table(probe)
+    _snake(probe, "-c2", "--forcerun", "response", "--", TARGET)
+    assert _table(probe) == before
+
+
+@needs_snakemake
+def test_truncated_file_with_old_mtime_refused_when_read(probe):
+    """A truncated file whose mtime is restored reruns nothing (the results downstream were
+    made from the intact file); any job that reads it refuses it."""
+    layer = _one(probe, "results/ground/*/layer3.h5")
+    st = layer.stat()
+    layer.write_bytes(layer.read_bytes()[: st.st_size // 3])
+    os.utime(layer, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert "Nothing to be done" in _snake(probe, "-n", "--", TARGET).stdout
+    _refused(_snake(probe, "-c1", "--forcerun", "fix_ground", "--", TARGET, check=False),
+             r"layer3\.h5 is not a readable HDF5 file .*\(read by rule fix_ground\); rebuild it: "
+             r"`snakemake --forcerun scale_layer")
+
+
+@needs_snakemake
+def test_sigkill_then_rerun_gives_identical_indicators(probe):
+    """SIGKILL of the whole job (Snakemake and the response script, one process group) in
+    the middle of the response; --unlock and a rerun finish with bitwise the same table and
+    leave no temporary file (a killed writer's .tmp.h5 is removed when the stage starts)."""
+    before = _table(probe)
+    log = _one(probe, "logs/response/r*.log")
+    log.unlink()
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/config.yaml", "tiny.yaml", "-c1",
+           "--forcerun", "response", "--", TARGET]
+    proc = subprocess.Popen(cmd, cwd=probe, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 300 and proc.poll() is None:
+            if log.exists() and "step " in log.read_text():       # the passage is under way
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    resp = _one(probe, "results/response/r*_indicators.csv").with_suffix("").name.replace("_indicators", "")
+    stale = probe / "results" / "response" / f".{resp}.h5.999999999.tmp.h5"
+    stale.write_bytes(b"\0" * 4096)                      # what a writer killed in its HDF5 write leaves
+    _snake(probe, "--unlock")
+    _snake(probe, "-c2", "--rerun-incomplete", "--", TARGET)
+    assert _table(probe) == before
+    assert not list((probe / "results").rglob("*.tmp.h5"))
+
+
+@needs_snakemake
+def test_garbage_indicator_csv_refused(probe):
+    csv_path = _one(probe, "results/response/r*_indicators.csv")
+    csv_path.write_text("garbage,,,\n")
+    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+             r"_indicators\.csv: header \['garbage', '', '', ''\] is not an indicator table's",
+             r"--forcerun indicators")
+
+
+# ------------------------------------------------------------------ config refused by the workflow (dry runs)
+@pytest.fixture(scope="module")
+def plan_dir(tmp_path_factory):
+    wd = tmp_path_factory.mktemp("trust_plan")
+    for name in ("Snakefile", "workflow", "config", "railvib"):
+        src = REPO / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
+    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    return wd
+
+
+@needs_snakemake
+def test_duplicate_key_in_configfile_refused(plan_dir):
+    (plan_dir / "dup.yaml").write_text("time:\n  step_s: 0.0005\n  step_s: 0.001\n")
+    _refused(_snake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "dup.yaml"),
+                    check=False), r"dup\.yaml: duplicate key 'step_s' at line 3, column 3")
+
+
+@needs_snakemake
+def test_unknown_study_refused_with_the_list(plan_dir):
+    _refused(_snake(plan_dir, "-n", "--", "results/studies/no_such_study/indicators.csv", check=False),
+             r"unknown study 'no_such_study' \(no cases in the config\); the studies with cases: \[.*'reference'")
+
+
+@needs_snakemake
+def test_description_is_data_not_a_template(plan_dir):
+    (plan_dir / "desc.yaml").write_text(yaml.safe_dump(
+        {"studies": {"reference": {"description": "Reference {ground} $\\undefinedmacro$"}}}))
+    res = _snake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "desc.yaml"))
+    assert "plot_reference" in res.stdout

@@ -14,6 +14,9 @@ from railvib import naming  # noqa: E402
 
 # JSON Schema (workflow/schemas/config.schema.yaml) plus the cross-field checks it
 # cannot express; the error names the key path, the value and what is allowed.
+# Snakemake reads the --configfile files itself (two equal keys: the last wins); read them
+# again with the project's loader, which names the file and line of a duplicate key.
+rvconfig.check_config_files(workflow.configfiles)
 rvconfig.validate_config(config, REPO.joinpath("workflow", "schemas", "config.schema.yaml"))
 
 
@@ -409,4 +412,8 @@ def run_indicator_file(study, case):
 
 
 def study_cases_of(study):
-    return [c for s, c in rvconfig.study_cases(config) if s == study]
+    cases = [c for s, c in rvconfig.study_cases(config) if s == study]
+    if not cases:
+        known = sorted(s for s, d in config["studies"].items() if d.get("cases"))
+        raise ValueError(f"unknown study {study!r} (no cases in the config); the studies with cases: {known}")
+    return cases

@@ -68,6 +68,7 @@ rule study_indicators:
     params:
         expect=expected_inputs,
         cases=lambda wc: study_cases_of(wc.study),
+        rows_per_case=3 * len(config["receivers"]["distances_m"]),
         code=STAGE_CODE["study_indicators"],
     wildcard_constraints:
         study="(?!mesh_size)[a-z0-9_]+",
@@ -100,7 +101,8 @@ for _study in [s for s in config["studies"] if distance_figures(s)]:
             f"logs/plot_study/{_study}.log",
         params:
             expect=expected_inputs,
-            title=config["studies"][_study].get("description", _study),
+            n_rows=3 * len(config["receivers"]["distances_m"]) * len(study_cases_of(_study)),
+            title=lambda wc, _s=_study: config["studies"][_s].get("description", _s),  # data, not a template
             figures=list(DISTANCE_FIGURES[_study]),
             code=STAGE_CODE["plot_study_distance"],
         conda:

@@ -330,16 +330,6 @@ properties:
     $ref: "#/$defs/label"
     description: name of the resolution preset (default, thesis)
 
-  results_dir:
-    type: string
-    minLength: 1
-    description: optional run setting, directory of the stage files (workflow default "results")
-
-  logs_dir:
-    type: string
-    minLength: 1
-    description: optional run setting, directory of the logs (workflow default "logs")
-
   mesh_study:
     type: object
     description: Sec. 4.6 mesh-size comparison of one free soil block (Figures 4-5, 4-6)

@@ -7,7 +7,7 @@ from railvib.verify import start_stage
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = setup_logging(sm.log[0])
 start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
-rows = read_rows(sm.input.table)
+rows = read_rows(sm.input.table, sm.params.n_rows, rebuild="study_indicators")
 kb, ppv = sm.params.figures[:2]
 save_figure(distance_figure(rows, "kbfmax_m_s", title=f"Figure {kb}: {sm.params.title}"),
             sm.output.kb_png, sm.output.kb_pdf)
