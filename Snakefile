@@ -2,6 +2,15 @@
 # Every rule is one step of the thesis' calculation chain (Sec. 5.4-5.6); every stage
 # writes one HDF5 file under results/. See README.md for the targets.
 
+import sys as _sys
+from pathlib import Path as _Path
+
+_sys.path.insert(0, workflow.basedir)
+from railvib.config import check_config_files  # noqa: E402  (standard library and yaml only)
+
+if _Path("config/config.yaml").exists():  # before Snakemake reads it: a YAML error gets its line
+    check_config_files(["config/config.yaml"])
+
 configfile: "config/config.yaml"
 
 

@@ -72,17 +72,20 @@ __all__ = [
     "RESOLUTION_KEYS",
     "RUN_KEYS",
     "STUDY_NAMES",
+    "RUN_IN_M",
     "case_config",
     "check_config_files",
     "deep_merge",
     "grid_spacing",
     "load_config",
     "mesh_study_cases",
+    "passage",
     "resolve_case",
     "response_health",
     "shared_tables",
     "shear_wave_speed",
     "study_cases",
+    "train_axle_positions",
     "validate_config",
 ]
 
@@ -125,6 +128,16 @@ RESOLUTION_KEYS = ("preset", "mesh_study", "ground_mesh", "track_mesh", "solver"
 RUN_KEYS: tuple = ()
 
 DEFAULT_MIN_POINTS_PER_WAVELENGTH = 2.0
+
+#: The first axle starts this far before the model (y = 0): the unevenness fades in over
+#: its first half, so every run starts in static equilibrium (railvib.response.simulate).
+RUN_IN_M = 10.0
+#: Default of time.max_response_memory_mb: what the response's time histories may take.
+DEFAULT_MAX_RESPONSE_MEMORY_MB = 4000.0
+#: Receivers at least this many ground cells from a fixed end (y = 0, y = L_y).
+MIN_CELLS_FROM_FIXED_END = 2
+#: A layer's vertical cell at least this fraction of the in-plane spacing.
+MIN_CELL_ASPECT = 0.1
 MIN_NZ_CELLS = 5
 MIN_STEPS_PER_PERIOD = 10.0
 
@@ -195,7 +208,10 @@ def _load_yaml(path: Path) -> Any:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        what = " ".join(str(x) for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x)
+        ctx, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+        if ctx and cmark is not None and mark is not None and cmark.line != mark.line:
+            ctx = f"{ctx} (from line {cmark.line + 1})"
+        what = " ".join(str(x) for x in (ctx, getattr(exc, "problem", None)) if x)
         raise ConfigError(f"{path}{where}: invalid YAML: {what or exc}") from exc
 
 
@@ -913,6 +929,110 @@ def _check_resolved_cases(cfg: Mapping, resolved: list[tuple[str, dict]], schema
             problems += [f"{where} ({what}): {msg}" for msg in found]
 
 
+@functools.lru_cache(maxsize=1)
+def _train_db() -> dict:
+    text = (Path(__file__).parent / "data" / "trains.yaml").read_text(encoding="utf-8")
+    return yaml.safe_load(text).get("trains", {})
+
+
+def train_axle_positions(name: str) -> list[float]:
+    """Axle positions (m behind the first axle) of a train of railvib/data/trains.yaml, read
+    without numpy (railvib.vehicle.train builds the same positions)."""
+    out = []
+    for bogie in _train_db()[name]["bogies"]:
+        n = len(bogie.get("axle_types", [bogie["type"]] * 2))
+        c, wb = float(bogie["centre_m"]), float(bogie["wheelbase_m"])
+        out += [c - wb / 2 + wb * k / (n - 1) for k in range(n)] if n > 1 else [c]
+    return out
+
+
+def passage(cfg: Mapping, resolved: Mapping) -> dict:
+    """When the first and the last axle of a case's train pass the receivers' section.
+
+    Returns ``{n_axles, section_y_m, first_s, last_s, n_past}``: the first axle starts
+    :data:`RUN_IN_M` before the model, the receivers' section is at
+    ``y_fraction * size_y_m``; ``n_past`` axles have passed it by ``time.duration_s``
+    (the indicators cover their part of the passage).
+    """
+    pos = train_axle_positions(resolved["train"])
+    v = float(resolved["speed_m_s"])
+    y_r = float(cfg["receivers"]["y_fraction"]) * float(cfg["ground_mesh"]["size_y_m"])
+    dur = float(cfg["time"]["duration_s"])
+    times = [(RUN_IN_M + y_r + x) / v for x in pos]
+    return dict(n_axles=len(pos), section_y_m=y_r, first_s=times[0], last_s=times[-1],
+                n_past=sum(t <= dur for t in times))
+
+
+def _track_half_width(track: Mapping) -> float:
+    """Half the width of the track's bottom (its subgrade; an embankment's slopes may carry
+    receivers, as in Sec. 7.3.6)."""
+    return float(track["subgrade"]["bottom_width_m"]) / 2
+
+
+def _check_runs(cfg: Mapping, resolved: list[tuple[str, dict]], problems: list[str]) -> None:
+    """Runs that cannot give meaningful numbers, refused before any work: the passage does
+    not reach the receivers' section; more time steps than the response's memory limit
+    allows; receivers under the track or beside a fixed end; layers too thin for their
+    cells."""
+    gm, t, rec = cfg["ground_mesh"], cfg["time"], cfg["receivers"]
+    dur, dt = float(t["duration_s"]), float(t["step_s"])
+    limit = float(t.get("max_response_memory_mb", DEFAULT_MAX_RESPONSE_MEMORY_MB))
+    n_t = dur / dt + 1
+    n_rec = len(rec["distances_m"])
+    h = max(grid_spacing(gm["size_x_m"], gm["spacing_m"]), grid_spacing(gm["size_y_m"], gm["spacing_m"]))
+    y_r = float(rec["y_fraction"]) * float(gm["size_y_m"])
+    margin = MIN_CELLS_FROM_FIXED_END * h
+    if not margin <= y_r <= float(gm["size_y_m"]) - margin:
+        problems.append(
+            f"receivers.y_fraction = {rec['y_fraction']}: the receivers' section y = {y_r:.4g} m is within "
+            f"{MIN_CELLS_FROM_FIXED_END} cells ({margin:.3g} m) of a fixed end of the model (y = 0 or "
+            f"{gm['size_y_m']} m), where the ground is held; allowed: {margin / gm['size_y_m']:.3g} <= y_fraction "
+            f"<= {1 - margin / gm['size_y_m']:.3g}")
+    nz = gm["nz_cells_per_layer"]
+    seen_soil, seen_run, seen_track = set(), set(), set()
+    for where, res in resolved:
+        for i, layer in enumerate(res["soil"]["layers"]):
+            hz = float(layer["thickness_m"]) / nz
+            key = (res["soil"]["name"], i, hz)
+            if key in seen_soil or hz >= MIN_CELL_ASPECT * h:
+                continue
+            seen_soil.add(key)
+            problems.append(
+                f"{where}: soils.{res['soil']['name']}.layers[{i}].thickness_m = {layer['thickness_m']} (after the "
+                f"case's soil_scale/soil_set) gives {nz} cells of {hz:.3g} m, under {MIN_CELL_ASPECT:g} x the "
+                f"in-plane spacing {h:.4g} m; allowed: thickness_m >= {MIN_CELL_ASPECT * h * nz:.4g} m "
+                f"(ground_mesh.nz_cells_per_layer = {nz})")
+        half = _track_half_width(res["track"])
+        for i, d in enumerate(rec["distances_m"]):
+            if d <= half and (half, i) not in seen_track:
+                seen_track.add((half, i))
+                problems.append(
+                    f"receivers.distances_m[{i}] = {d}: under the track of {where} (tracks.layouts."
+                    f"{res['track']['name']}: its subgrade reaches x = {half:.4g} m); allowed: > {half:.4g} m")
+        if res.get("train") not in KNOWN_TRAINS or not res.get("speed_m_s"):
+            continue
+        key = (res["train"], res["speed_m_s"])
+        if key in seen_run:
+            continue
+        seen_run.add(key)
+        pas = passage(cfg, res)
+        if pas["first_s"] > dur:
+            problems.append(
+                f"time.duration_s = {dur}: too short for {where} ({res['train']} at {res['speed_km_h']} km/h): the "
+                f"first axle starts {RUN_IN_M:g} m before the model and reaches the receivers' section "
+                f"(y = {pas['section_y_m']:.4g} m) only at {pas['first_s']:.3g} s; allowed: duration_s >= "
+                f"{pas['first_s']:.3g} s (the indicators then cover the axles that have passed the section; "
+                f"the whole train has passed it at {pas['last_s']:.3g} s)")
+        mem_mb = 8.0 * n_t * (3 * n_rec + 6 * pas["n_axles"] + 1) * 2 / 1e6
+        if mem_mb > limit and ("mem", pas["n_axles"]) not in seen_run:
+            seen_run.add(("mem", pas["n_axles"]))
+            problems.append(
+                f"time.step_s = {dt}, time.duration_s = {dur}: {n_t:.4g} time steps; the response of {where} "
+                f"({pas['n_axles']} axles, {n_rec} receivers) would need about {mem_mb:.4g} MB for its time "
+                f"histories, over time.max_response_memory_mb = {limit:g}; allowed: duration_s / step_s <= "
+                f"{limit * 1e6 / (16.0 * (3 * n_rec + 6 * pas['n_axles'] + 1)):.4g}")
+
+
 def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapping:
     """Validate ``cfg`` against the JSON Schema, then run the cross-field checks.
 
@@ -950,6 +1070,7 @@ def validate_config(cfg: Mapping, schema_path: str | Path | None = None) -> Mapp
     _check_track_resolution(cfg, tracks, problems)
 
     _check_geometry(cfg, resolved_list, problems)
+    _check_runs(cfg, resolved_list, problems)
     _check_studies(cfg, resolved, problems)
     _raise(problems)
     return cfg

@@ -315,6 +315,84 @@ def test_free_text_title_drawn_as_written(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 1000
 
 
+# ------------------------------------------------------------------ impossible runs refused before work
+@pytest.fixture(scope="module")
+def tiny_cfg(cfg0):
+    from railvib import config as rvconfig
+
+    return rvconfig.deep_merge(cfg0, yaml.safe_load((REPO / "tests" / "data" / "tiny.yaml").read_text()))
+
+
+@pytest.mark.parametrize("edits, match", [
+    ({("time", "duration_s"): 0.1},
+     r"time\.duration_s = 0\.1: too short for reference \(thalys at 100\.0 km/h\): the first axle .* reaches the "
+     r"receivers' section \(y = 3 m\) only at 0\.468 s"),
+    ({("time", "step_s"): 1.0e-9, ("time", "duration_s"): 600.0},
+     r"6e\+11 time steps; the response of reference \(26 axles, 5 receivers\) would need about 1\.651e\+09 MB .*"
+     r"over time\.max_response_memory_mb = 4000"),
+    ({("time", "max_response_memory_mb"): 1.0}, r"would need about 49\.54 MB .* over time\.max_response_memory_mb = 1"),
+    ({("receivers", "y_fraction"): 1.0}, r"receivers\.y_fraction = 1\.0: .* within 2 cells \(2 m\) of a fixed end"),
+    ({("receivers", "y_fraction"): 0.0}, r"receivers\.y_fraction = 0\.0: .* fixed end"),
+    ({("receivers", "distances_m"): [0.5, 5.0, 7.0, 9.0, 11.0, 15.0]},
+     r"receivers\.distances_m\[0\] = 0\.5: under the track of reference .*subgrade reaches x = "),
+    ({("soils", "reference", "layers", 0, "thickness_m"): 0.001},
+     r"reference: soils\.reference\.layers\[0\]\.thickness_m = 0\.001 .* gives 5 cells of 0\.0002 m"),
+])
+def test_impossible_run_refused_before_work(tiny_cfg, edits, match):
+    from railvib.config import ConfigError, validate_config
+
+    cfg = tiny_cfg
+    for path, value in edits.items():
+        cfg = _set_path(cfg, path, value)
+    with pytest.raises(ConfigError, match=match):
+        validate_config(cfg)
+
+
+def test_passage_coverage_of_the_receivers_section(tiny_cfg):
+    """duration_s 1 s on the tiny ground: accepted (the first axle passes the receivers'
+    section at 0.47 s; at 50 km/h at 0.94 s), and the indicators' log says they cover the
+    3 of 26 axles that passed it."""
+    from railvib import config as rvconfig, vehicle
+
+    for name in rvconfig.KNOWN_TRAINS:
+        assert np.allclose(rvconfig.train_axle_positions(name), vehicle.train(name).axle_positions_m, atol=1e-9)
+    ref = rvconfig.case_config(tiny_cfg, "reference", "reference")["case"]
+    whole = rvconfig.passage(tiny_cfg, ref)
+    assert whole["n_past"] == whole["n_axles"] == 26 and whole["last_s"] < tiny_cfg["time"]["duration_s"]
+    short = _set_path(tiny_cfg, ("time", "duration_s"), 1.0)
+    rvconfig.validate_config(short)
+    part = rvconfig.passage(short, ref)
+    assert part["n_past"] == 3 and part["first_s"] == pytest.approx((10.0 + 3.0) / (100 / 3.6))
+
+
+# ------------------------------------------------------------------ every rule checks what it reads
+def _rule_blocks():
+    for smk in sorted((REPO / "workflow" / "rules").glob("*.smk")):
+        text = smk.read_text()
+        for m in re.finditer(r"^( *)rule(?: (\w+))?:\n(.*?)(?=^\1rule |^\S|\Z)", text, re.M | re.S):
+            name = m.group(2) or re.search(r'name:\s*f?"([^"]+)"', m.group(3)).group(1)
+            yield smk.name, name, m.group(3)
+
+
+def test_every_stage_rule_records_and_every_reader_checks():
+    """A stage rule (an .h5 output) is registered in verify.smk with its section; every rule
+    that runs a script on inputs passes params.expect and its script calls start_stage."""
+    kinds = (REPO / "workflow" / "rules" / "verify.smk").read_text()
+    blocks = list(_rule_blocks())
+    assert len(blocks) > 15
+    for smk, name, body in blocks:
+        if "script:" not in body:
+            continue                                        # a target: no job of its own
+        outputs = body.split("output:")[1].split("log:")[0] if "output:" in body else ""
+        if re.search(r'\.h5"', outputs.split(",")[0]) and name != "surface_irf":
+            assert f'"{name}":' in kinds, f"{smk}: rule {name} writes a stage file but is not in verify.smk STAGE_KINDS"
+            assert f"section=section_{name}" in body, f"{smk}: rule {name} has no params.section"
+        assert "expect=expected_inputs" in body, f"{smk}: rule {name} has no params.expect"
+        script = re.search(r'"\.\./scripts/(\w+\.py)"', body).group(1)
+        text = (REPO / "workflow" / "scripts" / script).read_text()
+        assert "start_stage(sm.input, sm.output, sm.params.expect, sm.rule)" in text, script
+
+
 # ------------------------------------------------------------------ workflow probes (tiny ground)
 needs_snakemake = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
 TARGET = "study_reference"
@@ -444,8 +522,11 @@ def test_sigkill_then_rerun_gives_identical_indicators(probe):
     before = _table(probe)
     log = _one(probe, "logs/response/r*.log")
     log.unlink()
-    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/config.yaml", "tiny.yaml", "-c1",
-           "--forcerun", "response", "--", TARGET]
+    resp = _one(probe, "results/response/r*.h5").stem
+    for done in [*(probe / "results" / "response").iterdir(), *(probe / "results" / "studies").rglob("*.csv"),
+                 *(probe / "results" / "figures").glob("fig7-*")]:
+        done.unlink()                                  # the response and everything after it not yet run
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/config.yaml", "tiny.yaml", "-c1", "--", TARGET]
     proc = subprocess.Popen(cmd, cwd=probe, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
@@ -460,11 +541,12 @@ def test_sigkill_then_rerun_gives_identical_indicators(probe):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    resp = _one(probe, "results/response/r*_indicators.csv").with_suffix("").name.replace("_indicators", "")
+    assert not (probe / "results" / "response" / f"{resp}.h5").exists()
     stale = probe / "results" / "response" / f".{resp}.h5.999999999.tmp.h5"
     stale.write_bytes(b"\0" * 4096)                      # what a writer killed in its HDF5 write leaves
-    _snake(probe, "--unlock")
-    _snake(probe, "-c2", "--rerun-incomplete", "--", TARGET)
+    _snake(probe, "-c1", "--unlock")
+    res = _snake(probe, "-c2", "--rerun-incomplete", "--", TARGET)
+    assert "rule response:" in res.stdout + res.stderr
     assert _table(probe) == before
     assert not list((probe / "results").rglob("*.tmp.h5"))
 
@@ -508,3 +590,17 @@ def test_description_is_data_not_a_template(plan_dir):
         {"studies": {"reference": {"description": "Reference {ground} $\\undefinedmacro$"}}}))
     res = _snake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "desc.yaml"))
     assert "plot_reference" in res.stdout
+
+
+@needs_snakemake
+def test_yaml_error_in_default_config_named_with_its_line(plan_dir, tmp_path):
+    wd = tmp_path / "wd"
+    shutil.copytree(plan_dir, wd)
+    cfg = wd / "config" / "config.yaml"
+    text = cfg.read_text()
+    assert "\n  step_s: 5.0e-4 " in text
+    cfg.write_text(text.replace("\n  step_s: 5.0e-4 ", "\n  step_s: [5.0e-4 "))
+    line = text[:text.index("\n  step_s: 5.0e-4 ")].count("\n") + 2
+    _refused(_snake(wd, "-n", "--", TARGET, check=False, configs=("tiny.yaml",)),   # the default read by the Snakefile
+             rf"config/config\.yaml, line {line + 1}, column \d+: invalid YAML: while parsing a flow sequence "
+             rf"\(from line {line}\)")

@@ -346,7 +346,7 @@ def _content_key(prefix, obj):
 
 # The first axle starts this far before the model (y = 0); the unevenness fades in over
 # its first half, so every run starts in static equilibrium (railvib.response.simulate).
-RUN_IN_M = 10.0
+RUN_IN_M = rvconfig.RUN_IN_M
 
 
 def _build_run_registry():

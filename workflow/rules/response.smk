@@ -85,6 +85,7 @@ rule indicators:
         expect=expected_inputs,
         settings=config["indicators"],
         distances_m=config["receivers"]["distances_m"],
+        passage=lambda wc: rvconfig.passage(config, run_entry(wc.run)),
         code=STAGE_CODE["indicators"],
     wildcard_constraints:
         run=r"r[0-9a-f]{10}",

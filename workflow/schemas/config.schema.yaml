@@ -412,6 +412,7 @@ properties:
     properties:
       step_s: {type: number, exclusiveMinimum: 0, maximum: 0.01, description: "time step in s (thesis 5.0e-4)"}
       duration_s: {type: number, exclusiveMinimum: 0, maximum: 600, description: "duration in s (thesis 9)"}
+      max_response_memory_mb: {type: number, exclusiveMinimum: 0, description: "memory the response's time histories may take, MB (default 4000); a run needing more is refused before work"}
 
   frequency_limits_hz:
     type: object
