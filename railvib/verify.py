@@ -131,3 +131,35 @@ def start_stage(inputs, outputs, expected: Mapping[str, Mapping], consumer: str 
     for out in outputs:
         remove_stale_temporaries(out)
     check_inputs(expected, inputs, consumer)
+
+
+def main(argv=None) -> int:
+    """``python -m railvib.verify [DIR ...]`` (default ``results``): verify every stage file
+    (``*.h5``) under the directories, as a job would when it reads them (format,
+    completion, checksums), without running anything. Finds a damaged file whose
+    downstream results are up to date, which Snakemake does not reread. Exit status 1
+    if any file fails."""
+    import sys
+
+    from railvib.h5io import StageFileError, open_stage
+
+    dirs = list(sys.argv[1:] if argv is None else argv) or ["results"]
+    bad = n = 0
+    for d in dirs:
+        for path in sorted(Path(d).rglob("*.h5")):
+            if path.name.startswith("."):
+                print(f"TEMPORARY {path} (left by an interrupted writer; removed when its stage runs)")
+                continue
+            n += 1
+            try:
+                open_stage(path, None).close()
+            except StageFileError as exc:
+                bad += 1
+                print(f"DAMAGED {exc}")
+    print(f"{n - bad} of {n} stage files verified" + (f"; {bad} damaged: rebuild them (snakemake --force <file>)"
+                                                          if bad else ""))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

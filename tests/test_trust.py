@@ -110,6 +110,20 @@ def test_load_arrays_names_the_file(tmp_path):
         h5io.load_arrays(path, "RailFlexibility", ("residual_m_n",))
 
 
+def test_verify_command_finds_damaged_files(tmp_path, capsys):
+    good, bad = tmp_path / "a" / "good.h5", tmp_path / "a" / "b" / "bad.h5"
+    for p in (good, bad):
+        _ms().save(p)
+    with h5py.File(bad, "a") as h5:
+        h5["freq_hz"][0] = 7.0
+    (tmp_path / "a" / ".good.h5.999999999.tmp.h5").write_bytes(b"x")
+    assert verify.main([str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"DAMAGED .*bad\.h5 has been modified .*freq_hz", out) and "TEMPORARY" in out
+    assert "1 of 2 stage files verified; 1 damaged" in out
+    bad.unlink()
+    assert verify.main([str(tmp_path)]) == 0
+
 # ------------------------------------------------------------------ expectations (verify)
 def test_section_hash_is_the_recorded_config_hash():
     section = dict(a=1.5, b=[1, 2], c={"z": None, "y": "s"}, n=np.float64(0.25), arr=np.arange(3), p=Path("x/y"))
