@@ -215,6 +215,9 @@ def _load_yaml(path: Path) -> Any:
         raise ConfigError(f"{path}{where}: invalid YAML: {what or exc}") from exc
 
 
+_CHECKED_FILES: set = set()
+
+
 def check_config_files(paths) -> None:
     """Read each YAML config file with the project's loader: a duplicate key, a YAML error
     or a file that is empty or not a mapping raises :class:`ConfigError` naming the file
@@ -222,10 +225,19 @@ def check_config_files(paths) -> None:
     keys wins there); the workflow calls this on ``workflow.configfiles``."""
     for path in paths:
         path = Path(path)
+        try:
+            st = path.stat()
+            key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+        except OSError:
+            key = None
+        if key in _CHECKED_FILES:
+            continue                       # read once per parse (the Snakefile and common.smk both ask)
         data = _load_yaml(path)
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: a config file must be a mapping of keys at the top level; got "
                               f"{'an empty file' if data is None else type(data).__name__}")
+        if key is not None:
+            _CHECKED_FILES.add(key)
 
 
 def load_config(path: str | Path, *, validate: bool = True) -> dict:

@@ -310,6 +310,8 @@ def test_config_files_named_with_the_line(tmp_path):
         rvconfig.check_config_files([tmp_path / "syn.yaml"])
     with pytest.raises(rvconfig.ConfigError, match=r"empty\.yaml: a config file must be a mapping.*empty file"):
         rvconfig.check_config_files([tmp_path / "empty.yaml"])
+    with pytest.raises(rvconfig.ConfigError, match=r"empty\.yaml: a config file must be a mapping"):
+        rvconfig.check_config_files([tmp_path / "empty.yaml"])               # refused again, not cached as read
     res = subprocess.run([sys.executable, "-m", "railvib.config", str(REPO / "config" / "config.yaml"),
                           str(tmp_path / "syn.yaml")], capture_output=True, text=True, cwd=REPO)
     assert res.returncode == 1 and "syn.yaml, line 3, column 1" in res.stderr, res.stderr
