@@ -14,6 +14,10 @@ reflection: Rayleigh-peak amplitude ratio, arrival delay and apparent speed.
     python benchmarks/lamb_ground.py --scheme w-afda --points lattice
     python benchmarks/lamb_ground.py --scheme sbp4 --points all
 
+``--points all`` is the workflow's ``ground_constraint_points: all``: the layers hold
+the ends and the symmetry plane in their FD problems (``held``), are enriched at every
+interface point and coupled there; fixing adds no rows.
+
 Prints one line per receiver and a summary, and appends a row to
 benchmarks/results.jsonl.
 """
@@ -31,7 +35,7 @@ from threadpoolctl import threadpool_limits
 
 from railvib import ground, lamb, modal, surface
 from railvib.enrich import enriched_layer_modes
-from railvib.naming import ENRICHED_FACES_ALL_POINTS
+from railvib.naming import ENRICHED_FACES_HELD
 
 E, NU, RHO = 150e6, 0.25, 2000.0
 LX, LY, H, NZ = 25.0, 20.15, 1.0, 8
@@ -44,22 +48,27 @@ F_RICKER, DT, T_END = 12.0, 5e-4, 0.4
 
 
 def build(scheme: str, points: str, say=print):
-    spacing = None if points == "all" else 3.0
-    faces = ENRICHED_FACES_ALL_POINTS if points == "all" else None
+    held = points == "all"
+    spacing = None if held else 3.0
+    faces = ENRICHED_FACES_HELD if held else None
     base = {}
     for t in sorted(set(THICK)):
         t0 = time.perf_counter()
         base[t] = enriched_layer_modes((LX, LY, t), (H, H, t / NZ), E, NU, RHO, F_LAYER[t],
                                        constraint_spacing_m=spacing, scheme=scheme, load_faces=faces,
-                                       progress=lambda s: None)
+                                       progress=lambda s: None, held=held)
         say(f"layer {t} m: {base[t].n_modes} modes, {time.perf_counter() - t0:.1f} s")
     layers, depth = [], 0.0
     for i, t in enumerate(THICK):
         layers.append(ground.place_layer(base[t], depth, f"layer_{i + 1}"))
         depth += t
     t0 = time.perf_counter()
-    fixed = ground.fixed_ground(layers, size_y_m=LY, f_max_hz=F_FIX, constraint_spacing_m=spacing,
-                                dofs="chain")
+    if held:
+        coupled = ground.couple_layers(layers, f_max_hz=F_FIX, constraint_spacing_m=None, dofs="chain")
+        fixed = ground.fixed_from_held(coupled, size_y_m=LY, f_max_hz=F_FIX)
+    else:
+        fixed = ground.fixed_ground(layers, size_y_m=LY, f_max_hz=F_FIX, constraint_spacing_m=spacing,
+                                    dofs="chain")
     say(f"fixed: {fixed.n_modes} modes, {time.perf_counter() - t0:.1f} s")
     dms = modal.damp(fixed, 0.0)
     mats = [dict(name=f"layer_{i + 1}", thickness_m=t, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
@@ -67,30 +76,39 @@ def build(scheme: str, points: str, say=print):
     t0 = time.perf_counter()
     recv = np.column_stack([X_LOAD + RADII, np.full(RADII.size, LY / 2)])
     ab = ground.absorbing_ground(dms, mats, size_x_m=LX, size_y_m=LY, spacing_m=H, nz_cells=NZ,
-                                 receivers_xy_m=recv, track_half_width_m=1.0)
+                                 receivers_xy_m=recv, track_half_width_m=1.0, scheme=scheme)
     say(f"absorbing: {ab.n_modes} modes, {time.perf_counter() - t0:.1f} s")
     return ab
 
 
-def compare(ab, say=print) -> dict:
-    """The comparison of :mod:`railvib.surface` (the rule surface_irf's), summarised."""
+def compare(ab, say=print, save_to=None) -> dict:
+    """The comparison of :mod:`railvib.surface` (the rule surface_irf's), summarised;
+    with ``save_to`` the response and the reference are written there (HDF5)."""
     material = dict(youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
     t = np.arange(0.0, T_END, DT)
     resp = surface.surface_response(ab, source_xy_m=(X_LOAD, LY / 2), distances_m=RADII, t_s=t,
                                     ricker_hz=F_RICKER, freq_hz=[F_RICKER])
-    comp = surface.rayleigh_comparison(resp, surface.half_space_reference(resp, material), material)
-    rows = [dict(r_m=c["distance_m"], peak_ratio=c["peak_ratio"], delay_ms=1e3 * c["delay_s"]) for c in comp]
+    ref = surface.half_space_reference(resp, material)
+    comp = surface.rayleigh_comparison(resp, ref, material)
+    if save_to is not None:
+        surface.save(save_to, resp, ref, comp, dict(benchmark="lamb_ground"))
+    rows = [dict(r_m=c["distance_m"], peak_ratio=c["peak_ratio"], rms_ratio=c["rms_ratio"],
+                 delay_ms=1e3 * c["delay_s"], peak_delay_ms=1e3 * c["peak_delay_s"],
+                 arrival_error=c["arrival_error"]) for c in comp]
     for row in rows:
-        say(f"r = {row['r_m']:4.1f} m: peak model / Pekeris {row['peak_ratio']:.3f}, arrival {row['delay_ms']:+.1f} ms")
+        say(f"r = {row['r_m']:4.1f} m: peak model / Pekeris {row['peak_ratio']:.3f}, r.m.s. {row['rms_ratio']:.3f}, "
+            f"arrival {row['delay_ms']:+.2f} ms ({100 * row['arrival_error']:+.1f} % of r / V_R; "
+            f"largest samples {row['peak_delay_ms']:+.1f} ms apart)")
     vr = ground.rayleigh_wave_speed(lamb.shear_wave_speed(E, NU, RHO), NU)
     r = np.array([row["r_m"] for row in rows])
-    t_peak = np.array([row["delay_ms"] for row in rows]) * 1e-3 + (1.5 / F_RICKER + r / vr)
-    speed = float(np.polyfit(t_peak, r, 1)[0])
+    t_arr = np.array([row["delay_ms"] for row in rows]) * 1e-3 + r / vr
+    speed = float(np.polyfit(t_arr, r, 1)[0])
     say(f"apparent Rayleigh speed {speed:.1f} m/s = {speed / vr:.3f} of V_R = {vr:.1f} m/s")
     return dict(peak_ratio_min=min(row["peak_ratio"] for row in rows),
                 peak_ratio_max=max(row["peak_ratio"] for row in rows),
-                delay_ms_max=max(abs(row["delay_ms"]) for row in rows), apparent_speed_ratio=speed / vr,
-                receivers=rows)
+                delay_ms_max=max(abs(row["delay_ms"]) for row in rows),
+                arrival_error_max=max(abs(row["arrival_error"]) for row in rows),
+                apparent_speed_ratio=speed / vr, receivers=rows)
 
 
 def main():
@@ -101,8 +119,11 @@ def main():
     t0 = time.perf_counter()
     with threadpool_limits(limits=2):
         ab = build(args.scheme, args.points)
-        summary = compare(ab)
-    row = dict(benchmark="lamb_ground", scheme=args.scheme, points=args.points, date=time.strftime("%Y-%m-%d"),
+        out = Path(__file__).with_name("out")
+        out.mkdir(exist_ok=True)
+        summary = compare(ab, save_to=out / f"lamb_{args.scheme}_{args.points}.h5")
+    row = dict(benchmark="lamb_ground", scheme=args.scheme, points=args.points, held=args.points == "all",
+               date=time.strftime("%Y-%m-%d"),
                seconds=round(time.perf_counter() - t0, 1), **summary)
     with open(Path(__file__).with_name("results.jsonl"), "a") as fh:
         fh.write(json.dumps(row) + "\n")

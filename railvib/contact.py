@@ -13,7 +13,7 @@ compression is
     delta = Delta_st + u_wheel - (u_rail + r),       Delta_st = (W / k_H)^(2/3),
     F = k_H delta^(3/2) for delta > 0, else 0 (loss of contact),
 
-so ``F = W`` in static equilibrium. This is the NUMERICS.md reading of the garbled
+so ``F = W`` in static equilibrium. This is the reading (docs/train_and_rail.md, "Wheel-rail contact") of the garbled
 Eq. (218), ``delta = Delta_st + u_r + r - u_w``, written for z positive upwards: every
 vertical quantity changes sign with the axis. ``F >= 0`` is the compressive contact
 force; the rail receives ``+F`` (downwards) and the wheel ``-F`` (upwards), i.e. with

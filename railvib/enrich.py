@@ -273,6 +273,22 @@ def _ritz_pairs(kr, mr, complex_pairs: str, label: str):
                              cond_ritz_vectors=float(np.linalg.cond(xr)) if r else 1.0)
 
 
+def _ritz_pairs_symmetric(kr, mr, label: str):
+    """Ritz pairs of a symmetric pencil (kr, mr), mr positive definite: ``eigh``.
+
+    Returns ``lam (k,), X (r, k), health`` with ``X^T mr X = I``; non-positive values
+    are dropped with a warning (none for a positive definite kr).
+    """
+    lam, x = sla.eigh(kr, mr, check_finite=False)
+    keep = lam > 0
+    n_neg = int(np.count_nonzero(~keep))
+    if n_neg:
+        warnings.warn(f"{label}: dropped {n_neg} non-positive enrichment Ritz values", EnrichmentWarning,
+                      stacklevel=4)
+    return lam[keep], x[:, keep], dict(n_complex=0, n_nonpositive_dropped=n_neg, complex_pairs="none (symmetric)",
+                                       max_rel_imag=0.0, cond_ritz_vectors=1.0)
+
+
 def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pairs):
     """Residual vectors and enrichment Ritz pairs of one class (class coordinates).
 
@@ -286,30 +302,43 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
         return dict(lam=np.zeros(0), x=np.zeros((q.shape[1], 0)), y=np.zeros((q.shape[1], 0)),
                     health=dict(h, n_enrichment=0, seconds=time.perf_counter() - t0))
     lam_b, xb = band.eigenvalues, band.right
+    symmetric = soil.symmetric_matrix(kc) and psi_c is xb   # SBP: left vectors = right ones
     a = sp.csc_matrix(kc - shift * sp.diags(mc))
-    lu = spla.splu(a, permc_spec="COLAMD")
-    zr = lu.solve(basis)
-    zl = lu.solve(basis, trans="T")
+    lu = spla.splu(a, permc_spec="MMD_AT_PLUS_A" if symmetric else "COLAMD")
     inv = 1.0 / (lam_b - shift)
+    zr = lu.solve(basis)
     zr -= xb @ (inv[:, None] * (psi_c.T @ basis))
-    zl -= psi_c @ (inv[:, None] * (xb.T @ basis))
-    # re-impose the oblique orthogonality Psi^T M R = 0, R_l^T M Phi = 0 (one pass)
-    zr -= xb @ (psi_c.T @ (mc[:, None] * zr))
-    zl -= psi_c @ (xb.T @ (mc[:, None] * zl))
+    zr -= xb @ (psi_c.T @ (mc[:, None] * zr))   # re-impose Psi^T M R = 0 (one pass)
     vr, sr = _column_basis(zr, mc, RANK_RTOL)
-    vl, sl = _column_basis(zl, mc, RANK_RTOL)
-    r = min(vr.shape[1], vl.shape[1])
-    if vr.shape[1] != vl.shape[1]:
-        warnings.warn(f"{label}: right residual rank {vr.shape[1]} != left rank {vl.shape[1]}; "
-                      f"using {r}", EnrichmentWarning, stacklevel=3)
-    vr, vl = vr[:, :r], vl[:, :r]
-    h.update(rank_right=int(sr.size and np.count_nonzero(sr > RANK_RTOL)),
-             rank_left=int(sl.size and np.count_nonzero(sl > RANK_RTOL)), rank_used=int(r))
-    kr = vl.T @ (kc @ vr)
-    mr = vl.T @ (mc[:, None] * vr)
-    lam_k, xr, yl, h_ritz = _ritz_pairs(kr, mr, complex_pairs, label)
-    h.update(h_ritz)
-    x, y = vr @ xr, vl @ yl                               # class coordinates
+    del zr
+    if symmetric:
+        # (K - sM)^-T = (K - sM)^-1 and Psi = Phi: the left residuals are the right ones,
+        # and the Ritz pencil is symmetric with real pairs (one solve, eigh instead of eig)
+        r = vr.shape[1]
+        h.update(rank_right=r, rank_left=r, rank_used=r)
+        kr = vr.T @ (kc @ vr)
+        mr = vr.T @ (mc[:, None] * vr)
+        lam_k, xr, h_ritz = _ritz_pairs_symmetric(0.5 * (kr + kr.T), 0.5 * (mr + mr.T), label)
+        h.update(h_ritz)
+        x = vr @ xr
+        y = x
+    else:
+        zl = lu.solve(basis, trans="T")
+        zl -= psi_c @ (inv[:, None] * (xb.T @ basis))
+        zl -= psi_c @ (xb.T @ (mc[:, None] * zl))   # re-impose R_l^T M Phi = 0
+        vl, sl = _column_basis(zl, mc, RANK_RTOL)
+        r = min(vr.shape[1], vl.shape[1])
+        if vr.shape[1] != vl.shape[1]:
+            warnings.warn(f"{label}: right residual rank {vr.shape[1]} != left rank {vl.shape[1]}; "
+                          f"using {r}", EnrichmentWarning, stacklevel=3)
+        vr, vl = vr[:, :r], vl[:, :r]
+        h.update(rank_right=int(sr.size and np.count_nonzero(sr > RANK_RTOL)),
+                 rank_left=int(sl.size and np.count_nonzero(sl > RANK_RTOL)), rank_used=int(r))
+        kr = vl.T @ (kc @ vr)
+        mr = vl.T @ (mc[:, None] * vr)
+        lam_k, xr, yl, h_ritz = _ritz_pairs(kr, mr, complex_pairs, label)
+        h.update(h_ritz)
+        x, y = vr @ xr, vl @ yl                               # class coordinates
     k_n = lam_k.size
     biorth = float(np.abs(y.T @ (mc[:, None] * x) - np.eye(k_n)).max()) if k_n else 0.0
     stiff = (float(np.abs(y.T @ (kc @ x) - np.diag(lam_k)).max() / lam_k.max()) if k_n else 0.0)
@@ -347,9 +376,10 @@ def _enriched_class(job) -> dict:
     te = time.perf_counter()
     enr = _enrich_class(q, kc, mc, band, psi_c, f_full, shift, emit, f"class {i + 1}/{n_classes}",
                         complex_pairs)
+    symmetric = psi_c is band.right and enr["y"] is enr["x"]
     return dict(i=i, parity=parity, n=int(q.shape[1]), lam_band=band.eigenvalues, lam_enr=enr["lam"],
                 phi=[e_op @ (q @ band.right), e_op @ (q @ enr["x"])],
-                psi=[e_op @ (q @ psi_c), e_op @ (q @ enr["y"])],
+                psi=[None, None] if symmetric else [e_op @ (q @ psi_c), e_op @ (q @ enr["y"])],
                 band_health=band.health, enrichment_health=enr["health"], band_seconds=t_band,
                 enrichment_seconds=time.perf_counter() - te, lines=lines)
 
@@ -357,7 +387,7 @@ def _enriched_class(job) -> dict:
 def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing_m: float | None,
                          solver: dict | None = None, shift_hz: float | None = None,
                          complex_pairs: str = "realify", progress=None, scheme: str = "w-afda",
-                         load_faces=None) -> ModalSet:
+                         load_faces=None, held: bool = False) -> ModalSet:
     """Free-free layer modes <= f_max plus residual-flexibility Ritz pairs.
 
     Parameters
@@ -382,6 +412,10 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         Receives progress lines; defaults to logging.
     scheme : str
         The finite-difference scheme, as in :func:`railvib.soil.layer_modes`.
+    held : bool
+        Hold the ground's fixed ends and symmetry plane in the FD problem, as in
+        :func:`railvib.soil.layer_modes` (``"sbp4"`` only); load only faces that are
+        not held (the interfaces).
 
     Returns
     -------
@@ -431,11 +465,15 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     t_start = time.perf_counter()
     grid = fdgrid.Grid.from_size(size, spacing, scheme=scheme)
     k, m = fdgrid.system_matrices(grid, E, nu, rho)
-    e_op, kept_xyz, kept_comp, virtual, face = soil.face_operator(grid)
+    e_op, kept_xyz, kept_comp, virtual, face = soil.face_operator(grid, held)
     lam_max = (2 * math.pi * f_max) ** 2
+    if held and load_faces is not None:
+        on_held = sorted(set(load_faces) & {f for f, c in soil.HELD_FACES.items() if len(c) == 3})
+        if on_held:
+            raise ValueError(f"load faces {on_held} are held at every point; load the free faces only")
     sel = load_points(face, kept_xyz, kept_comp, cs, faces=load_faces)
     f_full = e_op[sel].T.tocsc()                            # (ndof, n_f)
-    classes = fdgrid.symmetry_classes(grid)
+    classes = soil.layer_classes(grid, held)
     say(f"enriched layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, modes to {f_max} Hz, "
         f"{sel.size} load points at {cs if cs is not None else 'every face point'} m, shift {shift:.4g} rad^2/s^2")
     workers = int(solver.get("workers", 1))
@@ -470,7 +508,7 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     order = np.argsort(lam, kind="stable")
     lam, enr_mask = lam[order], enr_mask[order]
     shapes = soil.place_columns(phis, order)
-    left = soil.place_columns(psis, order)
+    left = None if grid.scheme == "sbp4" else soil.place_columns(psis, order)   # sbp4: symmetric set
     rigid = (np.abs(lam) < soil.RIGID_TOL * lam_max) & ~enr_mask
     freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
     freq_hz[rigid] = 0.0
@@ -495,6 +533,8 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         shift_hz=shift_hz, shift_rad2_s2=shift,
         min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
         total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=band_info, enrichment_classes=enr_info,
+        held_faces={f: list(c) for f, c in soil.HELD_FACES.items()} if held else {},
+        held_dofs=int(soil.held_dofs(grid).sum()) if held else 0,
         band_seconds=round(t_band, 3), enrichment_seconds=round(t_enr, 3), seconds=round(seconds, 3))
     mass_kept = soil._kept_mass(e_op, m, virtual)
     groups = soil.face_groups(grid, kept_xyz, face)
@@ -502,7 +542,7 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     provenance = dict(stage="layer_eigen", scheme=soil.SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
                       size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
                       youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=True,
+                      f_max_hz=float(f_max), solver=solver, symmetry=True, held=bool(held),
                       enrichment=dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
                                       constraint_spacing_m=cs, shift_hz=shift_hz,
                                       loads="face-operator rows at the lattice points of each face"))

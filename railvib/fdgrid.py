@@ -22,10 +22,10 @@ real and M-orthonormal, and the traction-free faces are natural (the SBP-SAT for
 the free boundary: ``M^-1 K = -div C grad`` plus a boundary penalty on the traction).
 The closures are 2nd order on the first few points of each face.
 
-``"w-afda"`` (the thesis' scheme, Sec. 4.4, and still the workflow's default): the layout below, with the one-sided
+``"w-afda"`` (the thesis' scheme, Sec. 4.4; the thesis preset's): the layout below, with the one-sided
 free-surface stencils of Kristek, Moczo & Archuleta (2002).
 
-W-AFDA layout (NUMERICS.md, reproduces the thesis' 74,070 DOFs for 38 x 77 x 8 cells):
+W-AFDA layout (docs/wafda.md "Grid layout"; it reproduces the thesis' 74,070 DOFs for 38 x 77 x 8 cells):
 
 =========  ===========================  =======================================
 field      points (x, y, z)             count
@@ -47,7 +47,7 @@ Eqs. 177-182 and 189-202) and the divergence D (Eqs. 186-188), the thesis' Eqs. 
 give the per-unit-volume stiffness ``K = -A12 A22^-1 A21 = -D H`` (N/m^4) and
 ``M = rho I``. Rows are multiplied by each displacement node's control volume
 (``h`` per direction, ``h/2`` for a node on a face) to obtain nodal stiffness in N/m and
-lumped mass in kg, so that point forces in N can be applied (NUMERICS.md). The row
+lumped mass in kg, so that point forces in N can be applied (docs/wafda.md "Units"). The row
 scaling leaves the eigenpairs unchanged. K is not symmetric (the one-sided stencils of
 D are not the transposes of those of H).
 """

@@ -194,8 +194,43 @@ def tributary_area(coords: np.ndarray, axis: int, bounds: tuple, spacing: tuple)
     return area
 
 
+def sbp_face_area(coords: np.ndarray, component: np.ndarray, axis: int, bounds: tuple, cells: tuple) -> np.ndarray:
+    """Face quadrature weights in m^2 of ``"sbp4"`` DOFs on a face normal to ``axis``.
+
+    The product, over the two in-face directions, of the 1-D SBP norm of the grid the
+    DOF's component lives on along that direction (the nodes ``H+`` along its own axis,
+    the centres with end points ``H-`` along the others; :mod:`railvib.sbp`). They are
+    the boundary quadrature of the energy form, so a traction ``t`` on the face enters
+    as ``w t`` at its DOFs and the weights of each component sum to the face's area.
+
+    Parameters
+    ----------
+    coords : (n, 3) m; component : (n,) 0, 1, 2
+    axis : the face normal (0, 1, 2)
+    bounds : ((x0, x1), (y0, y1), (z0, z1)) m, the block's extent in each direction
+    cells : (nx, ny, nz), the block's cells in each direction
+    """
+    from railvib import sbp
+
+    area = np.ones(coords.shape[0])
+    for d in (a for a in range(3) if a != axis):
+        lo, hi = bounds[d]
+        ops = sbp.operators(int(cells[d]), (hi - lo) / int(cells[d]))
+        for on_nodes in (True, False):
+            sel = (component == d) if on_nodes else (component != d)
+            pts, w = (ops.nodes_m, ops.h_nodes_m) if on_nodes else (ops.centres_m, ops.h_centres_m)
+            x = coords[sel, d] - lo
+            j = np.abs(x[:, None] - pts[None, :]).argmin(axis=1)
+            if np.any(np.abs(pts[j] - x) > 1e-6 * max(hi - lo, 1.0)):
+                raise ValueError(f"face DOFs off the sbp4 grid along {'xyz'[d]} ({cells[d]} cells on "
+                                 f"[{lo}, {hi}] m)")
+            area[sel] *= w[j]
+    return area
+
+
 def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, size_x_m: float,
-                     size_y_m: float, spacing_xy_m, nz_cells: int, faces=("bottom", "far_side")):
+                     size_y_m: float, spacing_xy_m, nz_cells: int, faces=("bottom", "far_side"),
+                     scheme: str = "w-afda"):
     """Lysmer-type local dampers (Sec. 3.9, 3.10) on the absorbing faces.
 
     Parameters
@@ -211,6 +246,11 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         50.05 / 0.65 -> 77 cells of 0.65 m), so hx and hy may differ.
     nz_cells : cells through each layer's thickness
     faces : which of "bottom" (z = L_z) and "far_side" (x = L_x) to damp
+    scheme : "w-afda" or "sbp4"
+        The layers' FD scheme. ``"w-afda"``: each damper acts on its DOF's tributary
+        area (half a cell at a face edge), and a DOF on both faces is damped once, by
+        the larger. ``"sbp4"``: the SBP face quadrature (:func:`sbp_face_area`), and a
+        DOF on both faces gets both faces' dampers (both tractions act on an edge).
 
     Returns
     -------
@@ -227,7 +267,10 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         depth += mat.thickness_m
     total_depth = depth
     idx_all, c_all = [], []
+    if scheme not in ("w-afda", "sbp4"):
+        raise ValueError(f"scheme must be 'w-afda' or 'sbp4'; got {scheme!r}")
     hx, hy = np.broadcast_to(np.asarray(spacing_xy_m, dtype=float), (2,))
+    cells_xy = (int(round(size_x_m / hx)), int(round(size_y_m / hy)))
     bounds = ((0.0, size_x_m), (0.0, size_y_m), (0.0, total_depth))
     for (name, mat), top in zip(layers, tops):
         hz = mat.thickness_m / nz_cells
@@ -235,21 +278,31 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
         if "far_side" in faces:
             idx = ms.group(f"{name}:face_x1")
             lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
-            area = tributary_area(ms.coords[idx], 0, lb, (hy, hz))
+            if scheme == "sbp4":
+                area = sbp_face_area(ms.coords[idx], ms.component[idx], 0, lb, (*cells_xy, nz_cells))
+            else:
+                area = tributary_area(ms.coords[idx], 0, lb, (hy, hz))
             c = np.where(ms.component[idx] == 0, rho * vp, rho * vs) * area
             idx_all.append(idx)
             c_all.append(c)
         if "bottom" in faces and name == layers[-1][0]:
             idx = ms.group(f"{name}:face_z1")
-            area = tributary_area(ms.coords[idx], 2, bounds, (hx, hy))
+            if scheme == "sbp4":
+                lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
+                area = sbp_face_area(ms.coords[idx], ms.component[idx], 2, lb, (*cells_xy, nz_cells))
+            else:
+                area = tributary_area(ms.coords[idx], 2, bounds, (hx, hy))
             c = np.where(ms.component[idx] == 2, rho * vp, rho * vs) * area
             idx_all.append(idx)
             c_all.append(c)
     idx = np.concatenate(idx_all)
     c = np.concatenate(c_all)
-    # an edge DOF on both faces (x = L_x, z = L_z) is damped once, by the larger area
-    uniq, first = np.unique(idx, return_index=True)
-    idx, c = idx[first], c[first]
+    if scheme == "sbp4":    # an edge DOF on both faces gets both faces' dampers
+        idx, inverse = np.unique(idx, return_inverse=True)
+        c = np.bincount(inverse, weights=c, minlength=idx.size)
+    else:                   # an edge DOF on both faces (x = L_x, z = L_z) is damped once, by the larger area
+        uniq, first = np.unique(idx, return_index=True)
+        idx, c = idx[first], c[first]
     return sp.csr_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, ms.ndof)), c
 
 
@@ -535,16 +588,91 @@ def fixed_ground(layers: list[ModalSet], *, size_y_m: float, f_max_hz: float,
     return ground.replace(attrs={**ground.attrs, "health": health})
 
 
+def held_faces_check(ms: ModalSet, *, size_y_m: float, tol: float = 1e-6) -> dict:
+    """How well the fixed ends and the symmetry plane hold on ``ms``.
+
+    Counts the kept DOFs on y = 0 and y = ``size_y_m`` (any component) and the u_x DOFs
+    on x = 0, and the largest mode-shape entry among them relative to the largest
+    entry of all (0 when the faces are held in the layers' FD problem: those DOFs are
+    then not kept at all). Returns ``dict(dofs_on_fixed_faces=..., max_rel_shape=...)``.
+    """
+    x, y = ms.coords[:, 0], ms.coords[:, 1]
+    on = (np.abs(y) < tol) | (np.abs(y - size_y_m) < tol) | ((np.abs(x) < tol) & (ms.component == 0))
+    idx = np.flatnonzero(on)
+    big = float(np.abs(ms.shapes).max(initial=0.0)) or 1.0
+    rel = float(np.abs(ms.shapes[idx]).max(initial=0.0)) / big if idx.size else 0.0
+    return dict(dofs_on_fixed_faces=int(idx.size), max_rel_shape=rel)
+
+
+def fixed_from_held(coupled: ModalSet, *, size_y_m: float, f_max_hz: float, progress=None) -> ModalSet:
+    """The fixed ground of layers whose ends and symmetry plane are held (Secs. 3.8, 5.4).
+
+    With the layers' FD problems holding y = 0, y = L_y and u_x = 0 on x = 0 at every
+    point (:data:`railvib.soil.HELD_FACES`), the coupled ground already satisfies the
+    fixing conditions, so fixing adds no constraint row: the fixed ground is the
+    coupled one's modes to ``f_max_hz`` (exact eigenpairs of the same reduced system,
+    so equal to reducing the layers again with a lower cut-off). Refuses a coupled set
+    that keeps a DOF on those faces (its layers were not held).
+    """
+    say = progress or (lambda s: None)
+    check = held_faces_check(coupled, size_y_m=size_y_m)
+    if check["dofs_on_fixed_faces"]:
+        raise ValueError(f"the coupled ground keeps {check['dofs_on_fixed_faces']} DOFs on the fixed faces "
+                         "(y = 0, y = L_y, u_x on x = 0): its layers were not held; fix it with fixed_ground")
+    if coupled.freq_hz.max(initial=0.0) < f_max_hz:
+        say(f"  note: the coupled ground's highest mode {coupled.freq_hz.max(initial=0.0):.2f} Hz is below the "
+            f"fixing cut-off {f_max_hz} Hz")
+    fixed = coupled.below(f_max_hz)
+    health = dict(coupled.attrs.get("health", {}))
+    health.update(fixing_rows=0, fixing="held in the layers' FD problem at every point (railvib.soil.HELD_FACES)",
+                  modes_in=int(coupled.n_modes), modes_kept=int(fixed.n_modes), **check)
+    say(f"fixed ground from the held coupled ground: {fixed.n_modes} of {coupled.n_modes} modes <= {f_max_hz} Hz, "
+        f"0 fixing rows (faces held), {check['dofs_on_fixed_faces']} DOFs on the fixed faces")
+    return fixed.replace(attrs={**fixed.attrs, "health": health})
+
+
+def scaled_ground(base: ModalSet, *, E_ratio: float, rho_ratio: float, f_max_hz: float,
+                  base_f_max_hz: float | None = None, progress=None) -> ModalSet:
+    """A fixed ground from another by exact material scaling (Sec. 3.11, Eqs. 165-171).
+
+    Young's modulus times ``E_ratio`` and density times ``rho_ratio`` in every layer give
+    ``K -> a K`` and ``M -> b M`` for the whole coupled, fixed ground (its constraint rows
+    do not depend on the material), so its modes are ``base``'s with frequencies times
+    ``sqrt(a / b)`` and shapes divided by ``sqrt(b)`` (:func:`railvib.modal.scale`), cut
+    at ``f_max_hz``. ``base`` must hold every mode up to ``f_max_hz / sqrt(a / b)``: its
+    cut-off ``base_f_max_hz`` (default: its highest mode, a lower bound) times
+    ``sqrt(a / b)`` must reach ``f_max_hz`` (else ValueError).
+    """
+    from railvib import modal
+
+    say = progress or (lambda s: None)
+    factor = math.sqrt(E_ratio / rho_ratio)
+    base_cut = float(base.freq_hz.max(initial=0.0)) if base_f_max_hz is None else float(base_f_max_hz)
+    if base_cut * factor < f_max_hz * (1 - 1e-9):
+        raise ValueError(f"the base ground's band ({base_cut:.6g} Hz) scaled by sqrt(E_ratio / rho_ratio) = "
+                         f"{factor:.6g} reaches {base_cut * factor:.6g} Hz, below the cut-off {f_max_hz} Hz: "
+                         "scale from a softer ground")
+    out = modal.scale(base, E_ratio=E_ratio, rho_ratio=rho_ratio).below(f_max_hz)
+    health = dict(base.attrs.get("health", {}))
+    health.update(scaled_from_modes=int(base.n_modes), modes_kept=int(out.n_modes), E_ratio=float(E_ratio),
+                  rho_ratio=float(rho_ratio), frequency_factor=factor)
+    say(f"ground scaled: E x {E_ratio:.6g}, rho x {rho_ratio:.6g} (frequencies x {factor:.6g}): "
+        f"{out.n_modes} of {base.n_modes} modes <= {f_max_hz} Hz")
+    return out.replace(attrs={**out.attrs, "health": health})
+
+
 def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m: float,
                      nz_cells: int, receivers_xy_m, track_half_width_m: float, mirror_split: bool = True,
-                     dofs: str = "surface", workers: int = 1, progress=None):
+                     dofs: str = "surface", workers: int = 1, progress=None, scheme: str = "w-afda"):
     """Add the Lysmer boundary dampers (Sec. 3.9) and record the receiver and
     track-interface groups on the damped ground. With ``mirror_split`` the even and
     odd modes about y = L_y / 2 are solved apart when that is exact
     (:func:`y_mirror_classes`; the dampers cover whole faces), ``workers`` of them at
     once, on one DOF of each mirror pair (:func:`railvib.modal.add_dampers`).
     ``dofs="surface"`` keeps the ground surface z = 0 only (the receivers and the
-    track interface: all that the later stages read), ``"all"`` every DOF of ``dms``."""
+    track interface: all that the later stages read), ``"all"`` every DOF of ``dms``.
+    ``scheme`` is the layers' FD scheme (the dampers' face weights,
+    :func:`boundary_dampers`)."""
     from railvib import modal
 
     if dofs not in ("surface", "all"):
@@ -555,7 +683,8 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     cells_x = max(1, round(size_x_m / spacing_m))
     cells_y = max(1, round(size_y_m / spacing_m))
     c_sel, c = boundary_dampers(dms, layers, size_x_m=size_x_m, size_y_m=size_y_m,
-                                spacing_xy_m=(size_x_m / cells_x, size_y_m / cells_y), nz_cells=nz_cells)
+                                spacing_xy_m=(size_x_m / cells_x, size_y_m / cells_y), nz_cells=nz_cells,
+                                scheme=scheme)
     say = progress or (lambda s: None)
     classes, info = _split_classes([dms], c_sel, c, mirror_split and dms.n_jordan == 0, say)
     keep = None

@@ -59,11 +59,22 @@ class LayerSpec:
     fd_scheme: str = "w-afda"
     """Finite-difference scheme (railvib.fdgrid.SCHEMES); the id carries ``_sbp4`` for
     the SBP scheme and nothing for W-AFDA (the ids of earlier stage files)."""
+    held: bool = False
+    """The ground's fixed ends and symmetry plane held at every point in the layer's FD
+    problem (railvib.soil.HELD_FACES; sbp4 only); the id carries ``_held``."""
 
     @property
     def every_face_point(self) -> bool:
         """Enrichment (and so coupling and fixing) at every face point."""
         return self.constraint_spacing_m == 0
+
+    @property
+    def load_faces(self):
+        """Faces an every-point enrichment loads (:data:`ENRICHED_FACES_HELD` for a held
+        layer, else :data:`ENRICHED_FACES_ALL_POINTS`); None for a lattice one (all)."""
+        if not self.every_face_point:
+            return None
+        return ENRICHED_FACES_HELD if self.held else ENRICHED_FACES_ALL_POINTS
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -74,11 +85,15 @@ class LayerSpec:
 
 _NUM = r"[0-9]+(?:\.[0-9]+)?"
 LAYER_ID_RE = (rf"L{_NUM}x{_NUM}x{_NUM}_h{_NUM}x{_NUM}x{_NUM}_E{_NUM}_nu{_NUM}_rho{_NUM}_f{_NUM}(?:_c{_NUM})?"
-               rf"(?:_sbp4)?")
-ENRICHED_FACES_ALL_POINTS = ("face_z0", "face_z1", "face_y0", "face_y1", "face_x0")
-"""Faces loaded by an every-point enrichment: the interfaces, the fixed ends and the
-symmetry plane (not the far side x = L_x, which gets dampers, not constraints)."""
+               rf"(?:_sbp4)?(?:_held)?")
 """Regular expression of a layer id (a Snakemake wildcard constraint)."""
+ENRICHED_FACES_ALL_POINTS = ("face_z0", "face_z1", "face_y0", "face_y1", "face_x0")
+"""Faces loaded by an every-point enrichment of a free layer: the interfaces, the fixed
+ends and the symmetry plane (not the far side x = L_x, which gets dampers, not
+constraints)."""
+ENRICHED_FACES_HELD = ("face_z0", "face_z1")
+"""Faces loaded by an every-point enrichment of a held layer: the interfaces (the top
+one is the ground surface); the ends and the symmetry plane are held, not loaded."""
 
 
 def layer_id(spec: LayerSpec) -> str:
@@ -89,19 +104,25 @@ def layer_id(spec: LayerSpec) -> str:
     if spec.fd_scheme not in ("w-afda", "sbp4"):
         raise ValueError(f"fd_scheme must be 'sbp4' or 'w-afda'; got {spec.fd_scheme!r}")
     scheme = "_sbp4" if spec.fd_scheme == "sbp4" else ""
+    if spec.held and spec.fd_scheme != "sbp4":
+        raise ValueError("held faces need fd_scheme 'sbp4' (the W-AFDA grid has no tangential face DOFs)")
+    held = "_held" if spec.held else ""
     return (f"L{size}_h{spacing}_E{fmt(spec.youngs_modulus_pa)}_nu{fmt(spec.poisson_ratio)}"
-            f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}{enrich}{scheme}")
+            f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}{enrich}{scheme}{held}")
 
 
 def parse_layer_id(text: str) -> LayerSpec:
     """Inverse of :func:`layer_id`; ValueError for text that is not a layer id."""
     m = re.fullmatch(rf"L({_NUM})x({_NUM})x({_NUM})_h({_NUM})x({_NUM})x({_NUM})_E({_NUM})_nu({_NUM})"
-                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?(_sbp4)?", text)
+                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?(_sbp4)?(_held)?", text)
     if not m:
         raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
-    v = [None if g is None else float(g) for g in m.groups()[:-1]]
+    v = [None if g is None else float(g) for g in m.groups()[:-2]]
     scheme = "sbp4" if m.group(12) else "w-afda"
-    return LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10], scheme)
+    spec = LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10], scheme, bool(m.group(13)))
+    if spec.held and scheme != "sbp4":
+        raise ValueError(f"{text!r}: held faces need the sbp4 scheme")
+    return spec
 
 
 def _without_docstrings(tree: ast.AST) -> ast.AST:

@@ -45,6 +45,52 @@ SCHEME_LABELS = {"w-afda": "W-AFDA (Kristek et al. 2002), 4th order staggered",
                  "sbp4": "staggered SBP (O'Reilly et al. 2017), 4th order, energy form"}
 RIGID_TOL = 1e-9
 """A mode is rigid when omega^2 < RIGID_TOL * omega_max^2."""
+HELD_FACES = {"face_y0": (0, 1, 2), "face_y1": (0, 1, 2), "face_x0": (0,)}
+"""The ground's fixed boundary (Sec. 5.4) as face -> held components: the ends y = 0 and
+y = L_y fixed, u_x = 0 on the symmetry plane x = 0. With ``held=True`` (``"sbp4"``
+only) these DOFs are removed from a layer's FD problem, so every point of those faces
+holds exactly (the Dirichlet conditions of the energy form) and no constraint rows
+are needed for them later; the other faces stay free."""
+
+
+def held_dofs(grid: fdgrid.Grid) -> np.ndarray:
+    """Mask (ndof,) of the grid DOFs held by :data:`HELD_FACES` (``"sbp4"`` grids only:
+    the W-AFDA grid has no tangential DOFs on the faces)."""
+    if grid.scheme != "sbp4":
+        raise ValueError(f"held faces need the 'sbp4' scheme (every face DOF a grid DOF); got {grid.scheme!r}")
+    xyz, comp = grid.coords()
+    size = np.asarray(grid.size)
+    tol = 1e-9 * max(size)
+    mask = np.zeros(grid.ndof, bool)
+    for name, comps in HELD_FACES.items():
+        a, side = divmod(FACE_NAMES.index(name), 2)
+        on = np.abs(xyz[:, a] - side * size[a]) < tol
+        mask |= on & np.isin(comp, comps)
+    return mask
+
+
+def layer_classes(grid: fdgrid.Grid, held: bool = False, symmetry: bool = True) -> list:
+    """Symmetry-class bases of a layer block, free or with :data:`HELD_FACES` held.
+
+    Free: the 8 mirror classes of :func:`railvib.fdgrid.symmetry_classes`. Held: the
+    symmetry plane x = 0 breaks the x mirror, so the 4 classes of the y and z mirrors
+    (both ends are held, so the y mirror stays), each without the columns on held
+    DOFs (a mirror orbit is held or free as a whole). Returns ``[(parities, Q)]``.
+    """
+    if not held:
+        return fdgrid.symmetry_classes(grid) if symmetry else [((), sp.identity(grid.ndof, format="csc"))]
+    mask = held_dofs(grid)
+    classes = (fdgrid.symmetry_classes(grid, axes=(1, 2)) if symmetry
+               else [((), sp.identity(grid.ndof, format="csc"))])
+    out = []
+    for parity, q in classes:
+        q = sp.csc_matrix(q)
+        touch = np.asarray(abs(q[np.flatnonzero(mask)]).sum(axis=0)).ravel() > 0
+        free_part = np.asarray(abs(q[np.flatnonzero(~mask)]).sum(axis=0)).ravel()
+        if np.any(free_part[touch] > 0):
+            raise AssertionError("a mirror orbit mixes held and free DOFs")
+        out.append((parity, q[:, np.flatnonzero(~touch)].tocsc()))
+    return out
 
 
 def _check_material(E, nu, rho, f_max):
@@ -67,19 +113,23 @@ def _axis_ops(mats: dict, grid: fdgrid.Grid, comp: int) -> list:
     return out
 
 
-def _sbp_face_operator(grid: fdgrid.Grid):
+def _sbp_face_operator(grid: fdgrid.Grid, held: bool = False):
     """Kept face DOFs of an ``"sbp4"`` grid: every DOF on a face, each once.
 
     All three components have grid points on every face (the centre grids carry the
     end points), so the rows of ``E`` are unit selectors and no DOF is virtual. A DOF
     on an edge or corner belongs to several faces: ``face`` gives the first of them
-    (in :data:`FACE_NAMES` order); :func:`face_groups` lists every face's DOFs.
+    (in :data:`FACE_NAMES` order); :func:`face_groups` lists every face's DOFs. With
+    ``held`` the held DOFs (:func:`held_dofs`, identically zero) are not kept.
     """
     xyz, comp = grid.coords()
     size = np.asarray(grid.size)
     on = np.column_stack([np.abs(xyz[:, a] - side * size[a]) < 1e-9 * max(size)
                           for a in range(3) for side in (0, 1)])
-    kept = np.flatnonzero(on.any(axis=1))
+    keep_mask = on.any(axis=1)
+    if held:
+        keep_mask &= ~held_dofs(grid)
+    kept = np.flatnonzero(keep_mask)
     e = sp.csr_matrix((np.ones(kept.size), (np.arange(kept.size), kept)), shape=(kept.size, grid.ndof))
     face = np.argmax(on[kept], axis=1)
     return e, xyz[kept], comp[kept], np.zeros(kept.size, bool), face
@@ -101,8 +151,9 @@ def face_groups(grid: fdgrid.Grid, coords: np.ndarray, face: np.ndarray) -> dict
     return out
 
 
-def face_operator(grid: fdgrid.Grid):
-    """The linear map from all DOFs to the kept face DOFs.
+def face_operator(grid: fdgrid.Grid, held: bool = False):
+    """The linear map from all DOFs to the kept face DOFs (without the held DOFs of
+    :data:`HELD_FACES` when ``held``; ``"sbp4"`` only).
 
     Returns
     -------
@@ -113,7 +164,9 @@ def face_operator(grid: fdgrid.Grid):
     face : ndarray (n_kept,) int, index into FACE_NAMES
     """
     if grid.scheme == "sbp4":
-        return _sbp_face_operator(grid)
+        return _sbp_face_operator(grid, held)
+    if held:
+        held_dofs(grid)         # raises: W-AFDA cannot hold its faces' tangential DOFs
     off = grid.offsets()
     ndof = grid.ndof
     blocks, coords, comps, virt, faces = [], [], [], [], []
@@ -167,8 +220,10 @@ def _kron_other(ops: dict, grid: fdgrid.Grid, field: int, target: int) -> sp.csr
 
 
 def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None, symmetry: bool = True,
-                progress=None, scheme: str = "w-afda") -> ModalSet:
-    """Free-free modes of a homogeneous block by 4th-order staggered finite differences.
+                progress=None, scheme: str = "w-afda", held: bool = False) -> ModalSet:
+    """Modes of a homogeneous block by 4th-order staggered finite differences: free-free,
+    or with the ground's fixed ends and symmetry plane held (``held``). For ``"sbp4"``
+    the set is symmetric (``left_shapes`` None: the left shapes are the right ones).
 
     Parameters
     ----------
@@ -201,6 +256,9 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         ``"w-afda"`` (the thesis' scheme) or ``"sbp4"`` (symmetric energy form,
         :mod:`railvib.fdgrid`); for ``"sbp4"`` the left shapes equal the right ones and
         every face DOF is a grid DOF.
+    held : bool
+        Hold the faces of :data:`HELD_FACES` at every point (``"sbp4"`` only): those
+        DOFs leave the problem (and the kept DOFs), the block has no rigid modes.
 
     Returns
     -------
@@ -220,11 +278,12 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     t_start = time.perf_counter()
     grid = fdgrid.Grid.from_size(size, spacing, scheme=scheme)
     k, m = fdgrid.system_matrices(grid, E, nu, rho)
-    e_op, kept_xyz, kept_comp, virtual, face = face_operator(grid)
+    e_op, kept_xyz, kept_comp, virtual, face = face_operator(grid, held)
     lam_max = (2 * math.pi * f_max) ** 2
-    classes = fdgrid.symmetry_classes(grid) if symmetry else [((), sp.identity(grid.ndof, format="csc"))]
-    say(f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, {len(classes)} symmetry classes, "
-        f"modes to {f_max} Hz")
+    classes = layer_classes(grid, held, symmetry)
+    say(f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs"
+        + (f" ({int(held_dofs(grid).sum())} held)" if held else "")
+        + f", {len(classes)} symmetry classes, modes to {f_max} Hz")
     lams, phis, psis, class_info = [], [], [], []
     max_imag, biorth = 0.0, 0.0
     jobs = [(i, parity, q, k, m, e_op, lam_max, solver) for i, (parity, q) in enumerate(classes)]
@@ -248,7 +307,9 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     order = np.argsort(lam, kind="stable")
     lam = lam[order]
     shapes = place_columns(phis, order)
-    left = place_columns(psis, order)
+    # sbp4: the left shapes are the right ones; stored as None (ModalSet's symmetric
+    # set), so that the stages after this use their symmetric paths
+    left = None if grid.scheme == "sbp4" else place_columns(psis, order)
     rigid = np.abs(lam) < RIGID_TOL * lam_max
     freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
     freq_hz[rigid] = 0.0
@@ -259,6 +320,8 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         asymmetry=fdgrid.asymmetry(k, m), max_rel_imag=max_imag, biorth_error=biorth,
         min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
         total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=class_info,
+        held_faces={k: list(v) for k, v in HELD_FACES.items()} if held else {},
+        held_dofs=int(held_dofs(grid).sum()) if held else 0,
         seconds=round(time.perf_counter() - t_start, 3))
     mass_kept = _kept_mass(e_op, m, virtual)
     groups = face_groups(grid, kept_xyz, face)
@@ -266,7 +329,7 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     provenance = dict(stage="layer_eigen", scheme=SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
                       size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
                       youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry))
+                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry), held=bool(held))
     say(f"done: {lam.size} modes ({int(rigid.sum())} rigid), asymmetry {health['asymmetry']:.3f}, "
         f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
     return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
@@ -340,15 +403,16 @@ def class_band(q, k, m, lam_max, solver: dict | None = None, progress=None):
     return kc, mc, band, band.left / mc[:, None]
 
 
-def grid_band(grid: fdgrid.Grid, k, m, lam_max: float, solver: dict | None = None):
+def grid_band(grid: fdgrid.Grid, k, m, lam_max: float, solver: dict | None = None, held: bool = False):
     """Right and left band vectors of a block on ALL its grid DOFs, class by class.
 
     For checks on small blocks (interior DOFs included): ``phi`` (ndof, k) and ``psi``
     (ndof, k) with ``psi^T M phi = I``, eigenvalues ``<= lam_max`` (rad^2/s^2) in class
-    order (not sorted). ``solver`` as in :func:`layer_modes` (default dense).
+    order (not sorted). ``solver`` as in :func:`layer_modes` (default dense); ``held``
+    as there (the held DOFs' rows are zero).
     """
     phis, psis = [], []
-    for _, q in fdgrid.symmetry_classes(grid):
+    for _, q in layer_classes(grid, held):
         _, _, band, psi_c = class_band(q, k, m, lam_max, solver or dict(method="dense"))
         phis.append(q @ band.right)
         psis.append(q @ psi_c)
@@ -369,7 +433,7 @@ def _solve_class(job):
     _, _, band, psi_c = class_band(q, k, m, lam_max, solver,
                                    progress=lambda line: lines.append(f"class {i + 1}: {line}"))
     phi = e_op @ (q @ band.right)
-    psi = e_op @ (q @ psi_c)
+    psi = phi if psi_c is band.right else e_op @ (q @ psi_c)
     health = dict(band.health, class_seconds=time.perf_counter() - tc)
     return i, parity, int(q.shape[1]), band.eigenvalues, phi, psi, health, lines
 

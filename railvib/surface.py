@@ -134,23 +134,49 @@ def half_space_reference(resp: SurfaceResponse, material: dict) -> np.ndarray:
             + lamb.surface_vertical_velocity(r_img, resp.t_s, resp.ricker_force_n, vs, nu, rho))
 
 
+def _xcorr_lag(model: np.ndarray, ref: np.ndarray, dt: float) -> float:
+    """Lag (s) that best aligns ``model`` with ``ref`` (``model(t) ~ ref(t - lag)``): the
+    maximum of their cross-correlation, refined by a parabola through its three
+    highest samples (sub-sample accuracy for smooth pulses)."""
+    xc = np.correlate(model, ref, mode="full")
+    i = int(np.argmax(xc))
+    frac = 0.0
+    if 0 < i < xc.size - 1:
+        den = xc[i - 1] - 2 * xc[i] + xc[i + 1]
+        frac = 0.5 * (xc[i - 1] - xc[i + 1]) / den if den < 0 else 0.0
+    return (i - (ref.size - 1) + frac) * dt
+
+
 def rayleigh_comparison(resp: SurfaceResponse, reference: np.ndarray, material: dict) -> list[dict]:
-    """Per receiver: the model's Rayleigh-pulse peak over the reference's and its
-    arrival delay (s), in the window up to one Ricker period after the Rayleigh arrival
-    (before reflections from boundaries further than the receiver)."""
+    """Per receiver, the model's vertical Rayleigh pulse against the reference's, in
+    the window up to one Ricker period after the Rayleigh arrival (before reflections
+    from boundaries further than the receiver).
+
+    Returns, per receiver, ``distance_m``; ``peak_ratio`` (largest |v| of the model
+    over the reference's); ``rms_ratio`` (the windows' r.m.s. over each other); the
+    arrival delay ``delay_s`` (s), the lag of the cross-correlation maximum (the
+    whole pulse, sub-sample; the time between the two largest |v| samples, which
+    jumps by a lobe when two lobes have nearly equal amplitude, is ``peak_delay_s``);
+    ``travel_time_s`` (the Rayleigh travel time r / V_R of the reference) and
+    ``arrival_error`` (delay over travel time).
+    """
     vs = lamb.shear_wave_speed(material["youngs_modulus_pa"], material["poisson_ratio"],
                                material["density_kg_m3"])
     vr = ground.rayleigh_wave_speed(vs, material["poisson_ratio"])
     t = resp.t_s
+    dt = float(t[1] - t[0])
     t0 = float(t[np.argmax(resp.ricker_force_n)])
     period = t0 / 1.5                    # the Ricker force's delay is 1.5 / f_c
     rows = []
     for k, r in enumerate(resp.distance_m):
         window = t < t0 + r / vr + period
-        model, ref = np.abs(resp.ricker_velocity[k, 2, window]), np.abs(reference[k, window])
-        i_m, i_r = int(np.argmax(model)), int(np.argmax(ref))
-        rows.append(dict(distance_m=float(r), peak_ratio=float(model[i_m] / ref[i_r]),
-                         delay_s=float(t[i_m] - t[i_r])))
+        model, ref = resp.ricker_velocity[k, 2, window], reference[k, window]
+        i_m, i_r = int(np.argmax(np.abs(model))), int(np.argmax(np.abs(ref)))
+        delay = _xcorr_lag(model, ref, dt)
+        rows.append(dict(distance_m=float(r), peak_ratio=float(abs(model[i_m]) / abs(ref[i_r])),
+                         rms_ratio=float(np.sqrt(np.mean(model ** 2) / np.mean(ref ** 2))),
+                         delay_s=float(delay), peak_delay_s=float(t[i_m] - t[i_r]),
+                         travel_time_s=float(r / vr), arrival_error=float(delay / (r / vr))))
     return rows
 
 

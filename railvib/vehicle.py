@@ -2,7 +2,7 @@
 
 The database (``railvib/data/trains.yaml``, package data) holds the vehicle tables of
 the thesis (Table 6-4 Thalys, 7-4 Eurostar, 7-5 freight, 7-6 ICE, 7-7 T2000 tram) and
-the axle layouts of NUMERICS.md "Train layouts" (Figures 6-1 and 7-3 to 7-6 are
+the axle layouts of docs/train_and_rail.md "Train layouts" (Figures 6-1 and 7-3 to 7-6 are
 missing from the thesis; every assumed number is marked in the YAML comments).
 :func:`train` turns one entry into a :class:`Train`.
 
@@ -10,7 +10,7 @@ From table rows to one model per axle (documented choices)
 ----------------------------------------------------------
 The tables give, per car type: the mass of one car body ``m_c``, one bogie ``m_b``,
 one wheelset ``m_w``, the primary suspension ``k1, c1`` of one wheelset and the
-secondary suspension ``k2, c2`` of one bogie (NUMERICS.md; the thesis does not say
+secondary suspension ``k2, c2`` of one bogie (docs/train_and_rail.md "Vehicle tables"; the thesis does not say
 per what the suspension is given -- the per-wheelset / per-bogie reading is an
 assumption carried by the YAML key names). The model of Eq. (215) is a chain
 car body - k2, c2 - bogie - k1, c1 - wheel for every axle:

@@ -23,10 +23,12 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
-from railvib import ground, irf, modal
+import scipy.linalg as sla
+
+from railvib import fdgrid, ground, irf, modal
 from railvib.enrich import enriched_layer_modes
-from railvib.naming import ENRICHED_FACES_ALL_POINTS
-from railvib.soil import layer_modes
+from railvib.naming import ENRICHED_FACES_ALL_POINTS, ENRICHED_FACES_HELD
+from railvib.soil import held_dofs, layer_modes
 
 E, NU, RHO = 150e6, 0.25, 2000.0
 LX, LY, T, NZ, H = 4.0, 4.0, 1.0, 8, 0.5
@@ -61,7 +63,7 @@ def _receptance(ms, i, j, freq_hz, zeta=0.02):
     w = 2 * math.pi * np.asarray(freq_hz)
     wr = 2 * math.pi * ms.freq_hz
     elastic = ms.freq_hz > 1e-6
-    num = ms.shapes[i, elastic] * ms.left_shapes[j, elastic]
+    num = ms.shapes[i, elastic] * ms.left[j, elastic]
     den = wr[elastic] ** 2 - w[:, None] ** 2 + 2j * zeta * wr[elastic] * w[:, None]
     return (num / den).sum(axis=1)
 
@@ -121,7 +123,7 @@ def _rigid_momentum(ms, total_mass_kg, centre_m):
     fit = basis @ coef
     assert np.abs(fit - ms.shapes[order][:, rigid]).max() < 1e-8 * np.abs(fit).max()
     translation = total_mass_kg * coef[:3]                  # (3, 6): momentum of each rigid mode
-    return translation @ ms.left_shapes[:, rigid].T
+    return translation @ ms.left[:, rigid].T
 
 
 def test_the_coupled_ground_conserves_momentum(coupled_all):
@@ -207,3 +209,142 @@ def test_surface_response_of_a_ground_alone(fixed_all, tmp_path):
     import h5py
     with h5py.File(tmp_path / "s.h5") as h5:
         assert h5.attrs["complete"] and h5["ricker_velocity"].shape == (2, 3, t.size)
+
+
+# ----------------------------------------------------------------- held faces
+def _held_layers(n_layers=2):
+    lay = enriched_layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER, constraint_spacing_m=None,
+                               scheme="sbp4", load_faces=ENRICHED_FACES_HELD, held=True)
+    return [ground.place_layer(lay, k * T, f"layer_{k + 1}") for k in range(n_layers)]
+
+
+@pytest.fixture(scope="module")
+def held_block():
+    """The single held 4 x 4 x 2 m block (ends and symmetry plane held, 16 cells deep)."""
+    return layer_modes((LX, LY, 2 * T), (H, H, T / NZ), E, NU, RHO, F_KEEP, scheme="sbp4", held=True)
+
+
+@pytest.fixture(scope="module")
+def held_coupled():
+    return ground.couple_layers(_held_layers(), f_max_hz=F_KEEP, constraint_spacing_m=None)
+
+
+def test_held_layer_equals_the_directly_constrained_fd_block():
+    """Holding the faces in the class solves equals deleting the held DOFs' rows and
+    columns of the assembled SBP matrices and solving that pencil densely (no symmetry
+    classes): same frequencies; the held DOFs are not kept and the block has no rigid
+    mode."""
+    size, spacing = (LX, LY, T), (H, H, T / NZ)
+    ms = layer_modes(size, spacing, E, NU, RHO, F_LAYER, scheme="sbp4", held=True)
+    grid = fdgrid.Grid.from_size(size, spacing, scheme="sbp4")
+    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    free = np.flatnonzero(~held_dofs(grid))
+    lam = sla.eigh(k[free][:, free].toarray(), np.diag(m[free]), eigvals_only=True)
+    ref = np.sqrt(lam[lam <= (2 * math.pi * F_LAYER) ** 2]) / (2 * math.pi)
+    assert ref.size == ms.n_modes and ref[0] > 1.0
+    np.testing.assert_allclose(ms.freq_hz, ref, rtol=1e-8)
+    check = ground.held_faces_check(ms, size_y_m=LY)
+    assert check["dofs_on_fixed_faces"] == 0
+    assert ms.attrs["health"]["held_dofs"] == grid.ndof - free.size
+
+
+def test_held_layers_coupled_at_every_point_equal_the_held_block(held_block, held_coupled):
+    """Two held 1 m layers coupled at every interface point equal the held 2 m block:
+    lowest 50 frequencies within 1 % (measured max 0.15 %, rms 0.04 %), surface
+    receptance within 5 %."""
+    n = min(50, held_block.n_modes)
+    assert n >= 30 and held_coupled.n_modes >= n
+    rel = np.abs(held_coupled.freq_hz[:n] - held_block.freq_hz[:n]) / held_block.freq_hz[:n]
+    assert rel.max() < 0.01, rel.max()
+    pt = np.array([[1.25, 1.75]])
+    ib, _ = ground.surface_points(held_block, pt, components=(2,))
+    ic, _ = ground.surface_points(held_coupled, pt, components=(2,))
+    freq = np.linspace(5.0, 60.0, 56)
+    hb = _receptance(held_block, ib[0, 0], ib[0, 0], freq)
+    hc = _receptance(held_coupled, ic[0, 0], ic[0, 0], freq)
+    assert np.abs(hc - hb).max() / np.abs(hb).max() < 0.05
+
+
+def test_fixing_held_layers_adds_no_rows_and_equals_the_reduction(held_coupled):
+    """fixed_from_held (the coupled held ground cut at the fixing band) equals reducing
+    the held layers again with fixed_ground at that band (0 fixing rows); a coupled set
+    of free layers is refused."""
+    f_fix = 80.0
+    fast = ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=f_fix)
+    direct = ground.fixed_ground(_held_layers(), size_y_m=LY, f_max_hz=f_fix, constraint_spacing_m=None)
+    assert direct.attrs["health"]["fixing_rows"] == 0 and fast.attrs["health"]["fixing_rows"] == 0
+    np.testing.assert_allclose(fast.freq_hz, direct.freq_hz, rtol=1e-9)
+    with pytest.raises(ValueError, match="keeps .* DOFs on the fixed faces"):
+        ground.fixed_from_held(ground.couple_layers(_layers(None), f_max_hz=F_KEEP), size_y_m=LY, f_max_hz=f_fix)
+
+
+def test_the_held_ground_is_reciprocal_and_symmetric(held_coupled):
+    """Receptance between two surface points of the held, damped ground: H_ab = H_ba
+    (a symmetric set: right = left shapes)."""
+    assert held_coupled.is_symmetric          # SBP layers: left shapes = right shapes, stored once
+    dms = modal.damp(ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=80.0), 4e-4)
+    a, _ = ground.surface_points(dms, np.array([[0.75, 1.25]]), components=(2,))
+    b, _ = ground.surface_points(dms, np.array([[2.75, 2.25]]), components=(0,))
+    for i, j in ((a[0, 0], b[0, 0]),):
+        h = irf.receptance(dms, [i, j], [i, j], [7.0, 17.0, 31.0])
+        assert np.abs(h[0, 1]).min() > 1e-12
+        np.testing.assert_allclose(h[0, 1], h[1, 0], rtol=1e-9)
+
+
+def test_symmetric_enrichment_equals_the_general_petrov_galerkin_path(monkeypatch):
+    """The SBP fast path of the enrichment (one solve per class, eigh) gives the same
+    enriched layer as the general path (left and right solves, dgeev)."""
+    from railvib import enrich
+
+    args = ((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER)
+    kw = dict(constraint_spacing_m=1.0, scheme="sbp4", load_faces=("face_z0", "face_z1"))
+    fast = enrich.enriched_layer_modes(*args, **kw)
+    monkeypatch.setattr(enrich.soil, "symmetric_matrix", lambda k, rtol=1e-12: False)
+    slow = enrich.enriched_layer_modes(*args, **kw)
+    assert fast.n_modes == slow.n_modes
+    np.testing.assert_allclose(fast.freq_hz, slow.freq_hz, rtol=1e-7)
+
+
+def test_a_uniformly_scaled_ground_equals_fixing_its_scaled_layers(held_coupled):
+    """Sec. 3.11 on the whole ground (rule scale_ground): E x 1.3 and rho x 1.1 in every
+    layer; the fixed ground scaled from the reference one equals coupling and fixing
+    the scaled layers (frequencies to 1e-9, shapes to 1e-7 of their largest entry up to
+    sign), and a base whose band does not reach the cut-off is refused."""
+    f_fix = 70.0
+    base = ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=f_fix)
+    a, b = 1.3, 1.1
+    fast = ground.scaled_ground(base, E_ratio=a, rho_ratio=b, f_max_hz=f_fix, base_f_max_hz=f_fix)
+    lay = enriched_layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER, constraint_spacing_m=None,
+                               scheme="sbp4", load_faces=ENRICHED_FACES_HELD, held=True)
+    layers = [ground.scaled_layer(lay, E_ratio=a, rho_ratio=b, depth_m=k * T, name=f"layer_{k + 1}", f_max_hz=None)
+              for k in range(2)]
+    direct = ground.fixed_from_held(ground.couple_layers(layers, f_max_hz=F_KEEP), size_y_m=LY, f_max_hz=f_fix)
+    assert fast.n_modes == direct.n_modes > 30
+    np.testing.assert_allclose(fast.freq_hz, direct.freq_hz, rtol=1e-9)
+    # mode by mode up to sign, away from (near-)degenerate pairs
+    gap = np.diff(direct.freq_hz)
+    single = np.flatnonzero((np.r_[np.inf, gap] > 1e-6 * f_fix) & (np.r_[gap, np.inf] > 1e-6 * f_fix))
+    dot = np.sign(np.einsum("ij,ij->j", fast.shapes[:, single], direct.shapes[:, single]))
+    np.testing.assert_allclose(fast.shapes[:, single] * dot, direct.shapes[:, single],
+                               atol=1e-7 * np.abs(direct.shapes).max())
+    with pytest.raises(ValueError, match="scale from a softer ground"):
+        ground.scaled_ground(base, E_ratio=0.8, rho_ratio=1.0, f_max_hz=f_fix, base_f_max_hz=f_fix)
+
+
+def test_sbp_damper_weights_are_the_face_quadrature():
+    """The sbp4 dampers' face weights (railvib.ground.sbp_face_area) of every component
+    sum to the face's area (the tributary rule gives (n + 1) h per centre-grid
+    direction, a cell too much), and integrate a linear field exactly."""
+    ms = layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, 60.0, scheme="sbp4")
+    bounds = ((0.0, LX), (0.0, LY), (0.0, T))
+    cells = (round(LX / H), round(LY / H), NZ)
+    for axis, face, area in ((0, "face_x1", LY * T), (2, "face_z1", LX * LY)):
+        idx = ms.group(face)
+        w = ground.sbp_face_area(ms.coords[idx], ms.component[idx], axis, bounds, cells)
+        d = [a for a in range(3) if a != axis][0]
+        for c in range(3):
+            own = ms.component[idx] == c
+            np.testing.assert_allclose(w[own].sum(), area, rtol=1e-12)
+            lin = ms.coords[idx][own, d]
+            extent = bounds[d][1]
+            np.testing.assert_allclose((w[own] * lin).sum(), area * extent / 2, rtol=1e-12)

@@ -153,7 +153,7 @@ def test_box_modes_match_rayleigh_ritz_within_half_a_percent(ritz_cube):
     h = 0.3
     fd = layer_modes(SIZE, (h, h, h), 200e6, 0.3, 2000.0, 1.02 * ritz_cube.freq_hz[35], scheme="sbp4")
     assert fd.attrs["health"]["rigid_modes"] == 6
-    assert np.array_equal(fd.shapes, fd.left_shapes)
+    assert fd.left_shapes is None and fd.is_symmetric       # stored once: left = right
     ref = ritz_cube.freq_hz[6:36]
     rel = np.abs(fd.freq_hz[6:36] - ref) / ref
     assert rel.max() < 0.005, rel.max()

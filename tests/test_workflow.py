@@ -80,7 +80,10 @@ def test_youngs_modulus_study_reuses_layer_eigen(workdir):
     res = _run(workdir, "-n", "--", "ground_youngs_modulus")
     jobs = _jobs(res.stdout)
     assert "layer_eigen" not in jobs, jobs
-    assert jobs["scale_layer"] == 9 and jobs["fix_ground"] == 3 and "couple_ground" not in jobs, jobs
+    # one family (every layer's E x one factor): its softest ground, fixed for ground_reference
+    # (the reference ground is scaled from it), serves the two stiffer cases too
+    assert "scale_layer" not in jobs and "fix_ground" not in jobs and "couple_ground" not in jobs, jobs
+    assert jobs.get("scale_ground") == 2, jobs
 
 
 def test_library_change_reruns_its_stages(workdir):

@@ -4,6 +4,8 @@ ground_mesh:
   size_y_m: 6.0
   spacing_m: 1.0
   nz_cells_per_layer: 5
+  fd_scheme: w-afda               # 6 cells along y: too few for the sbp4 closures (8); the workflow tests test the mechanics
+  ground_constraint_points: lattice
   constraint_spacing_m: 2.0
   min_points_per_wavelength: 2.0
   f_max_hz:

@@ -55,9 +55,11 @@ def solver_threads():
 # the thesis track with pypardiso 9.9 GB; its rail flexibility was not measured
 # and is given the track's figure).
 STAGE_MEM_MB = {
-    "default": dict(layer_eigen=1100, scale_layer=1000, couple_ground=1100, fix_ground=1000, damp_ground=1000,
+    "default": dict(layer_eigen=1100, scale_layer=1000, couple_ground=1100, fix_ground=1000, scale_ground=1000,
+                    damp_ground=1000,
                     boundary_damp_ground=1000, track_modes=3500, rail_flexibility=3000),
-    "thesis": dict(layer_eigen=14000, scale_layer=17500, couple_ground=21500, fix_ground=22500, damp_ground=15000,
+    "thesis": dict(layer_eigen=14000, scale_layer=17500, couple_ground=21500, fix_ground=22500, scale_ground=8000,
+                   damp_ground=15000,
                    boundary_damp_ground=24000, track_modes=11500, rail_flexibility=11500),
 }
 
@@ -146,6 +148,12 @@ def ground_constraint_spacing():
     return None if gm.get("ground_constraint_points", "lattice") == "all" else gm.get("constraint_spacing_m")
 
 
+def ground_held():
+    """True when the layers hold the fixed ends and the symmetry plane in their own FD
+    problem (ground_constraint_points: all, sbp4): fix_ground then adds no rows."""
+    return config["ground_mesh"].get("ground_constraint_points", "lattice") == "all"
+
+
 def _ground_mesh():
     gm = config["ground_mesh"]
     return gm["size_x_m"], gm["size_y_m"], gm["spacing_m"], gm["nz_cells_per_layer"], gm["f_max_hz"]
@@ -185,7 +193,8 @@ def _build_ground_registry():
         if len(betas) > 1:
             raise ValueError(f"studies.{study}.cases.{case}: layers with different rayleigh_beta_s {sorted(betas)} "
                              "need non-proportional damping, which the ground chain does not model")
-        spec = dict(layers=layers, mesh=[lx, ly, h, nz], f_max=dict(f))
+        spec = dict(layers=layers, mesh=[lx, ly, h, nz], f_max=dict(f),
+                    fd=[fd_scheme(), config["ground_mesh"].get("ground_constraint_points", "lattice")])
         key = f"g{hashlib.sha256(repr(sorted(spec.items())).encode()).hexdigest()[:10]}"
         alpha = float(soil.get("rayleigh_alpha_1_s", 0.0))
         entry = grounds.setdefault(key, dict(layers=layers, alpha=alpha, cases=[], betas={}))
@@ -208,7 +217,45 @@ def _build_ground_registry():
 
 import math  # noqa: E402
 
+
+def _family_signature(layers):
+    """The layers with E and rho relative to the first layer's (12 significant digits):
+    grounds with equal signatures differ by one factor on every layer's E and one on
+    every layer's rho."""
+    _, e1, _, rho1 = layers[0]
+    return tuple((t, float(f"{E / e1:.12g}"), nu, float(f"{rho / rho1:.12g}")) for t, E, nu, rho in layers)
+
+
+def _add_ground_families(grounds):
+    """Sec. 3.11 on the whole ground: E x a and rho x b in every layer give K -> a K and
+    M -> b M for the whole coupled, fixed ground (the constraints do not depend on the
+    material), so its modes are the scaled modes of any other member of its family.
+    Each family's softest member (lowest E_1 / rho_1) is fixed from its layers; its
+    modes scaled up cover every stiffer member's band, so those are scaled from it
+    (rule scale_ground), not coupled and fixed again. Adds base, E_ratio, rho_ratio to
+    each entry."""
+    families = {}
+    for key, entry in grounds.items():
+        families.setdefault(_family_signature(entry["layers"]), []).append(key)
+    for keys in families.values():
+        base = min(keys, key=lambda k: (grounds[k]["layers"][0][1] / grounds[k]["layers"][0][3], k))
+        _, e_b, _, rho_b = grounds[base]["layers"][0]
+        for k in keys:
+            _, e_k, _, rho_k = grounds[k]["layers"][0]
+            grounds[k].update(base=base, E_ratio=e_k / e_b, rho_ratio=rho_k / rho_b)
+    return grounds
+
+
+def _ground_regex(keys):
+    return "|".join(sorted(keys)) or "(?!)"
+
+
 GROUNDS, LAYER_BASES = _build_ground_registry()
+GROUNDS = _add_ground_families(GROUNDS)
+FIXED_GROUNDS_RE = _ground_regex(k for k, e in GROUNDS.items() if e["base"] == k)
+"""Grounds fixed from their layers (fix_ground)."""
+SCALED_GROUNDS_RE = _ground_regex(k for k, e in GROUNDS.items() if e["base"] != k)
+"""Grounds scaled from their family's fixed ground (scale_ground)."""
 
 
 def ground_of(study, case):
@@ -236,7 +283,7 @@ def base_layer_id(key, i):
     if enrich is not None and ground_constraint_spacing() is None:
         enrich = 0.0            # every point of the constrained faces (naming.LayerSpec)
     return naming.layer_id(naming.LayerSpec((lx, ly, t), (h, h, t / nz), e_b, nu, rho_b, f_b, enrich,
-                                            fd_scheme()))
+                                            fd_scheme(), ground_held()))
 
 
 def scale_params(wc):
@@ -254,6 +301,22 @@ def scale_params(wc):
 def ground_layers(wc):
     n = len(ground_entry(wc.ground)["layers"])
     return [f"results/ground/{wc.ground}/layer{i + 1}.h5" for i in range(n)]
+
+
+def scale_ground_params(wc):
+    e = ground_entry(wc.ground)
+    f_fix = config["ground_mesh"]["f_max_hz"]["ground_fixing"]
+    return dict(E_ratio=e["E_ratio"], rho_ratio=e["rho_ratio"], f_max_hz=f_fix, base_f_max_hz=f_fix)
+
+
+def scale_ground_input(wc):
+    return f"results/ground/{ground_entry(wc.ground)['base']}/fixed.h5"
+
+
+def fix_ground_input(wc):
+    """The held layers' coupled ground (fixing adds no rows), else the layers themselves
+    (coupling and fixing rows in one reduction)."""
+    return [f"results/ground/{wc.ground}/coupled.h5"] if ground_held() else ground_layers(wc)
 
 
 def ground_materials(wc):

@@ -54,11 +54,13 @@ rule couple_ground:
 
 
 rule fix_ground:
-    """Sec. 3.8, Figure 5-10: y = 0 and y = L_y fixed, u_x = 0 on the symmetry plane x = 0,
-    imposed with the interface coupling in one reduction of the layer modes
-    (railvib.ground.fixed_ground)."""
+    """Sec. 3.8, Figure 5-10: y = 0 and y = L_y fixed, u_x = 0 on the symmetry plane x = 0.
+    Lattice layers: imposed with the interface coupling in one reduction of the layer
+    modes (railvib.ground.fixed_ground). Held layers (ground_constraint_points: all):
+    held at every point in the layers' FD problems, so the coupled ground's modes to
+    the fixing cut-off (railvib.ground.fixed_from_held)."""
     input:
-        ground_layers,
+        fix_ground_input,
     output:
         "results/ground/{ground}/fixed.h5",
     log:
@@ -69,7 +71,10 @@ rule fix_ground:
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
         size_y_m=config["ground_mesh"]["size_y_m"],
         constraint_spacing_m=ground_constraint_spacing(),
+        held=ground_held(),
         code=STAGE_CODE["fix_ground"],
+    wildcard_constraints:
+        ground=FIXED_GROUNDS_RE,
     threads: solver_threads()
     resources:
         mem_mb=stage_mem_mb("fix_ground"),
@@ -77,6 +82,32 @@ rule fix_ground:
         "../envs/railvib.yaml"
     script:
         "../scripts/fix_ground.py"
+
+
+rule scale_ground:
+    """Sec. 3.11 on the whole ground: a ground whose layers differ from its family's
+    softest ground by one factor on every E and one on every rho is that fixed ground
+    scaled (K -> a K, M -> b M: frequencies x sqrt(a/b), shapes / sqrt(b)), cut at the
+    fixing band (railvib.ground.scaled_ground); its layers are not coupled or fixed."""
+    input:
+        scale_ground_input,
+    output:
+        "results/ground/{ground}/fixed.h5",
+    log:
+        "logs/scale_ground/{ground}.log",
+    params:
+        section=section_scale_ground,
+        expect=expected_inputs,
+        scaling=scale_ground_params,
+        code=STAGE_CODE["scale_ground"],
+    wildcard_constraints:
+        ground=SCALED_GROUNDS_RE,
+    resources:
+        mem_mb=stage_mem_mb("scale_ground"),
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/scale_ground.py"
 
 
 rule damp_ground:
@@ -120,6 +151,7 @@ rule boundary_damp_ground:
         nz_cells=config["ground_mesh"]["nz_cells_per_layer"],
         receivers_xy_m=receiver_points(),
         track_half_width_m=track_footprint_half_width(),
+        scheme=fd_scheme(),
         code=STAGE_CODE["boundary_damp_ground"],
     threads: solver_threads()
     resources:

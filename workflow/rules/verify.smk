@@ -11,10 +11,15 @@ from railvib import verify as rvverify  # noqa: E402
 # stage rule -> the kind of the file it writes (railvib.h5io.write_header)
 STAGE_KINDS = {
     "layer_eigen": "ModalSet", "scale_layer": "ModalSet", "couple_ground": "ModalSet", "fix_ground": "ModalSet",
+    "scale_ground": "ModalSet",
     "damp_ground": "DampedModalSet", "boundary_damp_ground": "DampedModalSet", "track_modes": "ModalSet",
     "damp_track": "DampedModalSet", "rail_flexibility": "RailFlexibility", "couple_track": "DampedModalSet",
     "irf": "ModalIRF", "response": "Response", "surface_irf": "surface_response",
 }
+
+
+# rules that share an output pattern, told apart by their wildcard constraints
+STAGE_WILDCARDS = {"fix_ground": {"ground": FIXED_GROUNDS_RE}, "scale_ground": {"ground": SCALED_GROUNDS_RE}}
 
 
 # ------------------------------------------------------------------ each stage's config section
@@ -33,7 +38,12 @@ def section_couple_ground(wc):
 
 def section_fix_ground(wc):
     return dict(f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
-                size_y_m=config["ground_mesh"]["size_y_m"], constraint_spacing_m=ground_constraint_spacing())
+                size_y_m=config["ground_mesh"]["size_y_m"], constraint_spacing_m=ground_constraint_spacing(),
+                held=ground_held())
+
+
+def section_scale_ground(wc):
+    return dict(scale_ground_params(wc), base=ground_entry(wc.ground)["base"])
 
 
 def section_damp_ground(wc):
@@ -44,7 +54,7 @@ def section_boundary_damp_ground(wc):
     gm = config["ground_mesh"]
     return dict(layers=ground_materials(wc), size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"],
                 spacing_m=gm["spacing_m"], nz_cells=gm["nz_cells_per_layer"], receivers_xy_m=receiver_points(),
-                track_half_width_m=track_footprint_half_width())
+                track_half_width_m=track_footprint_half_width(), scheme=fd_scheme())
 
 
 def section_track_modes(wc):
@@ -93,7 +103,7 @@ def stage_expectation(path):
         if name not in _STAGE_REGEX:
             _STAGE_REGEX[name] = _output_regex(getattr(rules, name).output[0])
         m = _STAGE_REGEX[name].match(path)
-        if m:
+        if m and all(_re.fullmatch(rx, m.group(w)) for w, rx in STAGE_WILDCARDS.get(name, {}).items()):
             found.append((name, m.groupdict()))
     if not found:
         return None

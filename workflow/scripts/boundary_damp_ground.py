@@ -12,7 +12,8 @@ start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 p = dict(sm.params)
 with threadpool_limits(limits=sm.threads):
     ground = absorbing_ground(DampedModalSet.load(sm.input[0]), p.pop("layers"), **{
-        k: p[k] for k in ("size_x_m", "size_y_m", "spacing_m", "nz_cells", "receivers_xy_m", "track_half_width_m")},
+        k: p[k] for k in ("size_x_m", "size_y_m", "spacing_m", "nz_cells", "receivers_xy_m", "track_half_width_m",
+                          "scheme")},
         workers=sm.threads, progress=log.info)
 with_provenance(ground, "boundary_damp_ground", sm.params.section, sm.params.code).save(sm.output[0])
 log.info("absorbing ground: %d modes, %s dampers", ground.n_modes, ground.attrs["health"].get("n_dampers"))
