@@ -21,7 +21,8 @@ band, time step, duration, Hertz constant, run-in), for every train of Sec. 7.2.
 
 Run by hand (not part of the tests), from the repository root::
 
-    python benchmarks/train_loads.py --response results/response/<run>.h5 --out benchmarks/out/train_loads
+    python benchmarks/train_loads.py --response results/response/<run>.h5 --out benchmarks/out/train_loads \
+        [--track-class 3] [--variant tram_k2=9.6e5]
 
 Prints a table, writes ``<out>.png`` / ``<out>.json`` and appends a JSON line to
 benchmarks/results.jsonl.
@@ -73,13 +74,19 @@ def main() -> None:
     ap.add_argument("--out", default="benchmarks/out/train_loads", help="output stem (png, json)")
     ap.add_argument("--variant", action="append", default=[], help="tram_k2=<N/m per bogie>, repeatable")
     ap.add_argument("--trains", default=",".join(TRAINS))
+    ap.add_argument("--track-class", type=int, default=None, help="unevenness class instead of the response file's")
+    ap.add_argument("--merge-rows", default=None,
+                    help="stdout of an earlier run with the same --response: its printed rows are put first")
     args = ap.parse_args()
     ref = Response.load(args.response)
     run = ref.attrs["provenance"]["workflow"]["config_section"]
     system = run["system"]
     irf_path = Path(args.response).parents[1] / "system" / system / "irf.h5"
     irf = ModalIRF.load(irf_path)
-    u = run["unevenness"]
+    u = dict(run["unevenness"])
+    if args.track_class is not None:
+        u["track_class"] = args.track_class
+    run["unevenness"] = u
     v = float(run["speed_m_s"])
     h, T_s = float(run["time"]["step_s"]), float(run["time"]["duration_s"])
     k_h = float(run["contact"]["hertz_constant_n_m1_5"])
@@ -145,13 +152,17 @@ def main() -> None:
                             "psd": psd_band.tolist(), "wheel_load_n": float(one.wheel_loads_n[0])}
         print(json.dumps({k: (round(x, 4) if isinstance(x, float) else x) for k, x in row.items()}), flush=True)
     wall = time.perf_counter() - t_start
+    if args.merge_rows:
+        lines = Path(args.merge_rows).read_text().splitlines()
+        earlier = [json.loads(line) for line in lines if line.startswith('{"train"')]
+        rows = [r for r in earlier if r["train"] not in {q["train"] for q in rows}] + rows
     fc = np.sqrt(edges[:, 0] * edges[:, 1])
     _figure(rows, spectra, fc, args.out, run)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     record = {"benchmark": "train_loads", "date": time.strftime("%Y-%m-%d"), "commit": commit,
               "response": str(args.response), "system": system, "speed_km_h": round(v * 3.6, 3),
               "track_class": u["track_class"], "band_centres_hz": [round(x, 1) for x in fc], "wall_s": round(wall, 1),
-              "rows": rows}
+              "rows": rows, "one_wheel_band_rms_n": spectra}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(f"{args.out}.json").write_text(json.dumps(record, indent=1))
     append_record(record, indent=None)
@@ -176,7 +187,7 @@ def _figure(rows, spectra, fc, out, run):
     for a in ax[:2]:
         a.set_xticks(x, names, rotation=20)
         a.legend(fontsize=8)
-    for i, n in enumerate(names):
+    for n in [n for n in names if n in spectra]:
         s = spectra[n]
         line, = ax[2].semilogy(fc, np.array(s["td"]) / s["wheel_load_n"], "o", ms=4, label=f"{n} time domain")
         ax[2].semilogy(fc, np.array(s["fd"]) / s["wheel_load_n"], "-", color=line.get_color(), lw=1)

@@ -239,7 +239,12 @@ trains:
     # (articulations carry no vertical load). Table 7-8 check: 2 x 7580 + 2600 +
     # 3 x 1800 + 4 x 1025 + 2 x 160 = 27580 kg = 270.6 kN (thesis 271 kN).
     # NOTE: k2 = 960 MN/m is printed in Table 7-7 and kept; it may be a unit slip
-    # for 0.96 MN/m (which would give a 1.8 Hz body bounce).
+    # for 0.96 MN/m (which would give a 1.8 Hz body bounce). With 960 MN/m the body
+    # rides on the primary springs alone (15.4 Hz on the motor wheelsets, 5.6 Hz on
+    # the trailer wheels, both damped about 2 %), and at 100 km/h over class 3 the
+    # wheels hop: measured on the default model, mean vertical PPV 5.24 mm/s, the
+    # highest of the five trains (0.96 MN/m: 1.57 mm/s, the lowest; README "Train
+    # types", benchmarks/train_loads.py).
     # ASSUMPTION (geometry, not printed): modules 8.65 + 5.5 + 8.65 m = 22.8 m,
     # end bogie centres 2.8 m from the tram ends, central bogie at the central
     # module centre, wheelbase 1.8 m.
