@@ -93,12 +93,13 @@ def compare(ab, say=print, save_to=None) -> dict:
     if save_to is not None:
         surface.save(save_to, resp, ref, comp, dict(benchmark="lamb_ground"))
     rows = [dict(r_m=c["distance_m"], peak_ratio=c["peak_ratio"], rms_ratio=c["rms_ratio"],
-                 delay_ms=1e3 * c["delay_s"], peak_delay_ms=1e3 * c["peak_delay_s"],
-                 arrival_error=c["arrival_error"]) for c in comp]
+                 delay_ms=1e3 * c["delay_s"], xcorr_delay_ms=1e3 * c["xcorr_delay_s"],
+                 peak_delay_ms=1e3 * c["peak_delay_s"], arrival_error=c["arrival_error"]) for c in comp]
     for row in rows:
         say(f"r = {row['r_m']:4.1f} m: peak model / Pekeris {row['peak_ratio']:.3f}, r.m.s. {row['rms_ratio']:.3f}, "
-            f"arrival {row['delay_ms']:+.2f} ms ({100 * row['arrival_error']:+.1f} % of r / V_R; "
-            f"largest samples {row['peak_delay_ms']:+.1f} ms apart)")
+            f"arrival {row['delay_ms']:+.2f} ms ({100 * row['arrival_error']:+.2f} % of r / V_R; "
+            f"cross-correlation lag {row['xcorr_delay_ms']:+.2f} ms; largest samples "
+            f"{row['peak_delay_ms']:+.1f} ms apart)")
     vr = ground.rayleigh_wave_speed(lamb.shear_wave_speed(E, NU, RHO), NU)
     r = np.array([row["r_m"] for row in rows])
     t_arr = np.array([row["delay_ms"] for row in rows]) * 1e-3 + r / vr

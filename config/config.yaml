@@ -119,8 +119,8 @@ ground_mesh:
   spacing_m: 1.0                  # in-plane node spacing; thesis 0.65 m (Sec. 5.7)
   nz_cells_per_layer: 8           # cells through each layer's thickness (Sec. 4.6/5.7; >= 5 for the boundary stencils)
   enrichment: true                # residual-flexibility enrichment of the layer modes at the constraint lattice (railvib.enrich); measured: fixing error 1.10 -> 6.9e-5
-  fd_scheme: w-afda               # layer FD scheme: sbp4 = symmetric staggered SBP energy form (railvib.sbp: Newton's third law, reciprocity, real modes); w-afda = the thesis' Sec. 4.4 scheme
-  ground_constraint_points: lattice  # where the layers are coupled and the ends / symmetry plane fixed: all = every face point (needs sbp4; the layered ground then equals the single block); lattice = at constraint_spacing_m
+  fd_scheme: sbp4                 # layer FD scheme: sbp4 = symmetric staggered SBP energy form (railvib.sbp: Newton's third law, reciprocity, real modes); w-afda = the thesis' Sec. 4.4 scheme (docs/fd_scheme.md)
+  ground_constraint_points: all   # all (needs sbp4): the ends and the symmetry plane held at every point in the layers' FD problems, the layers coupled at every interface point (the layered ground then equals the single block; fix_ground adds no rows); lattice: coupled and fixed at constraint_spacing_m (Sec. 3.10)
   constraint_spacing_m: 3.0       # Sec. 3.10 reduced constraint points: the track-ground coupling, and the layer coupling and fixing when ground_constraint_points = lattice (with W-AFDA layers, measured: all points locked the coupled layers, 5 modes left)
   min_points_per_wavelength: 2.0  # validator: h <= V_S / (ppw f_max) for every layer at its cut-off
   f_max_hz:                       # mode cut-offs of the chain (thesis values: frequency_limits_hz)

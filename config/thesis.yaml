@@ -51,6 +51,13 @@ ground_mesh:
   size_y_m: 50.05                 # Sec. 5.3/5.4: 50.05 m = 77 sleepers x 0.65 m
   spacing_m: 0.65                 # Sec. 5.7: finite difference mesh size 0.65 m
   constraint_spacing_m: 1.95       # Sec. 3.10 reduced constraint points for coupling and fixing; 3 cells of 0.65 m; the thesis does not print its reduced point set (Sec. 3.10)
+  # The thesis' scheme and reduced constraint points, not the default's sbp4 / all: at
+  # this size every-point coupling does not fit in 24 GB (estimate, not run: an
+  # interface of 3 x 40 x 79 = 9.5k DOFs; 19k enrichment vectors per layer; the
+  # bordered coupling's constraint rows alone 19k x 87k stacked modes = 13 GB dense);
+  # docs/fd_scheme.md, README "Limits".
+  fd_scheme: w-afda
+  ground_constraint_points: lattice
   f_max_hz:                       # mode cut-offs of the chain (= frequency_limits_hz)
     layer_1: 100.0                # Sec. 5.7
     other_layers: 110.0           # Sec. 5.7

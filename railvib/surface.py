@@ -147,18 +147,34 @@ def _xcorr_lag(model: np.ndarray, ref: np.ndarray, dt: float) -> float:
     return (i - (ref.size - 1) + frac) * dt
 
 
+def _peak_time(x: np.ndarray, t: np.ndarray, i: int) -> float:
+    """Time (s) of the extremum at sample ``i`` of ``x``, refined by a parabola through
+    it and its neighbours."""
+    if 0 < i < x.size - 1:
+        den = x[i - 1] - 2 * x[i] + x[i + 1]
+        if den != 0:
+            return float(t[i] + 0.5 * (x[i - 1] - x[i + 1]) / den * (t[1] - t[0]))
+    return float(t[i])
+
+
 def rayleigh_comparison(resp: SurfaceResponse, reference: np.ndarray, material: dict) -> list[dict]:
     """Per receiver, the model's vertical Rayleigh pulse against the reference's, in
     the window up to one Ricker period after the Rayleigh arrival (before reflections
     from boundaries further than the receiver).
 
-    Returns, per receiver, ``distance_m``; ``peak_ratio`` (largest |v| of the model
-    over the reference's); ``rms_ratio`` (the windows' r.m.s. over each other); the
-    arrival delay ``delay_s`` (s), the lag of the cross-correlation maximum (the
-    whole pulse, sub-sample; the time between the two largest |v| samples, which
-    jumps by a lobe when two lobes have nearly equal amplitude, is ``peak_delay_s``);
-    ``travel_time_s`` (the Rayleigh travel time r / V_R of the reference) and
-    ``arrival_error`` (delay over travel time).
+    Returns, per receiver:
+
+    - ``distance_m``;
+    - ``peak_ratio``: the model's largest |v| over the reference's;
+    - ``rms_ratio``: the windows' r.m.s. over each other;
+    - ``delay_s`` (s): the arrival delay of the Rayleigh pulse, the time of the model's
+      extremum of the sign of the reference's largest lobe minus that lobe's time, each
+      refined by a parabola (sub-sample); ``arrival_error``: ``delay_s`` over the
+      Rayleigh travel time ``travel_time_s = r / V_R``;
+    - ``xcorr_delay_s``: the lag of the cross-correlation maximum (the whole window,
+      P and S included, so sensitive to the pulse's shape);
+    - ``peak_delay_s``: the time between the two largest |v| samples, which jumps by a
+      lobe when the pulse's two lobes have nearly equal amplitude.
     """
     vs = lamb.shear_wave_speed(material["youngs_modulus_pa"], material["poisson_ratio"],
                                material["density_kg_m3"])
@@ -170,13 +186,17 @@ def rayleigh_comparison(resp: SurfaceResponse, reference: np.ndarray, material: 
     rows = []
     for k, r in enumerate(resp.distance_m):
         window = t < t0 + r / vr + period
+        tw = t[window]
         model, ref = resp.ricker_velocity[k, 2, window], reference[k, window]
         i_m, i_r = int(np.argmax(np.abs(model))), int(np.argmax(np.abs(ref)))
-        delay = _xcorr_lag(model, ref, dt)
+        sign = np.sign(ref[i_r]) or 1.0
+        j_m = int(np.argmax(sign * model))                 # the model's lobe of the same sign
+        delay = _peak_time(model, tw, j_m) - _peak_time(ref, tw, i_r)
         rows.append(dict(distance_m=float(r), peak_ratio=float(abs(model[i_m]) / abs(ref[i_r])),
                          rms_ratio=float(np.sqrt(np.mean(model ** 2) / np.mean(ref ** 2))),
-                         delay_s=float(delay), peak_delay_s=float(t[i_m] - t[i_r]),
-                         travel_time_s=float(r / vr), arrival_error=float(delay / (r / vr))))
+                         delay_s=float(delay), xcorr_delay_s=float(_xcorr_lag(model, ref, dt)),
+                         peak_delay_s=float(tw[i_m] - tw[i_r]), travel_time_s=float(r / vr),
+                         arrival_error=float(delay / (r / vr))))
     return rows
 
 
