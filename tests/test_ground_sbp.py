@@ -72,18 +72,23 @@ def test_identical_layers_coupled_at_every_point_equal_the_single_block(block, c
     """Measured: the lowest elastic frequencies agree to 0.2 % (6 x 5 x 3 m, three
     layers: max 0.21 %, rms 0.08 %); with the W-AFDA layers coupled at a 3 m lattice the
     three-layer ground was 11 % slower and 1.5 times more compliant (issue 19)."""
-    fb, fc = block.freq_hz[6:], coupled_all.freq_hz[6:]
+    _assert_equals_block(coupled_all, block, n_rigid=6)
+
+
+def _assert_equals_block(coupled, block, n_rigid):
+    """Lowest 50 elastic frequencies within 1 % and the surface receptance at a point
+    off the symmetry planes within 5 % up to 60 Hz."""
+    fb, fc = block.freq_hz[n_rigid:], coupled.freq_hz[n_rigid:]
     n = min(50, fb.size)
     assert n >= 30 and fc.size >= n
     rel = np.abs(fc[:n] - fb[:n]) / fb[:n]
     assert rel.max() < 0.01, rel.max()
-    # the surface receptance at a point off the symmetry planes, up to 60 Hz
     pt = np.array([[1.25, 1.75]])
     ib, _ = ground.surface_points(block, pt, components=(2,))
-    ic, _ = ground.surface_points(coupled_all, pt, components=(2,))
+    ic, _ = ground.surface_points(coupled, pt, components=(2,))
     freq = np.linspace(5.0, 60.0, 56)
     hb = _receptance(block, ib[0, 0], ib[0, 0], freq)
-    hc = _receptance(coupled_all, ic[0, 0], ic[0, 0], freq)
+    hc = _receptance(coupled, ic[0, 0], ic[0, 0], freq)
     assert np.abs(hc - hb).max() / np.abs(hb).max() < 0.05
 
 
@@ -252,17 +257,7 @@ def test_held_layers_coupled_at_every_point_equal_the_held_block(held_block, hel
     """Two held 1 m layers coupled at every interface point equal the held 2 m block:
     lowest 50 frequencies within 1 % (measured max 0.15 %, rms 0.04 %), surface
     receptance within 5 %."""
-    n = min(50, held_block.n_modes)
-    assert n >= 30 and held_coupled.n_modes >= n
-    rel = np.abs(held_coupled.freq_hz[:n] - held_block.freq_hz[:n]) / held_block.freq_hz[:n]
-    assert rel.max() < 0.01, rel.max()
-    pt = np.array([[1.25, 1.75]])
-    ib, _ = ground.surface_points(held_block, pt, components=(2,))
-    ic, _ = ground.surface_points(held_coupled, pt, components=(2,))
-    freq = np.linspace(5.0, 60.0, 56)
-    hb = _receptance(held_block, ib[0, 0], ib[0, 0], freq)
-    hc = _receptance(held_coupled, ic[0, 0], ic[0, 0], freq)
-    assert np.abs(hc - hb).max() / np.abs(hb).max() < 0.05
+    _assert_equals_block(held_coupled, held_block, n_rigid=0)
 
 
 def test_fixing_held_layers_adds_no_rows_and_equals_the_reduction(held_coupled):
