@@ -102,7 +102,10 @@ def test_library_change_reruns_its_stages(workdir):
         lib.write_text(original)
     assert "Nothing to be done" in untouched.stdout + untouched.stderr, untouched.stdout[-2000:]
     assert "layer_eigen" not in jobs
-    assert jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1 and jobs.get("scale_layer") == 3, jobs
+    # ground_reference: the family's softest ground fixed from its 3 layers, the reference
+    # scaled from it (scale_ground), and the reference's own 3 layers coupled (Fig. 5-9)
+    assert jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1 and jobs.get("scale_layer") == 6, jobs
+    assert jobs.get("scale_ground") == 1, jobs
 
 
 def test_leaf_module_change_reruns_the_stages_reaching_it(workdir):
@@ -118,7 +121,8 @@ def test_leaf_module_change_reruns_the_stages_reaching_it(workdir):
         lib.write_text(original)
     jobs = _jobs(res.stdout)
     assert "layer_eigen" not in jobs, jobs
-    assert jobs.get("scale_layer") == 3 and jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1, jobs
+    assert jobs.get("scale_layer") == 6 and jobs.get("couple_ground") == 1 and jobs.get("fix_ground") == 1, jobs
+    assert jobs.get("scale_ground") == 1, jobs         # the plan of test_library_change_reruns_its_stages
     assert jobs.get("damp_ground") == 1 and jobs.get("boundary_damp_ground") == 1, jobs
     assert "params have changed" in res.stdout, res.stdout[-2000:]
 
