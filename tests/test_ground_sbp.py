@@ -286,6 +286,30 @@ def test_the_held_ground_is_reciprocal_and_symmetric(held_coupled):
         np.testing.assert_allclose(h[0, 1], h[1, 0], rtol=1e-9)
 
 
+def test_the_absorbing_held_ground_is_reciprocal_between_receiver_and_track_interface(held_coupled):
+    """The ground the workflow builds (held SBP layers coupled at every point, fixed,
+    Rayleigh-damped, Lysmer dampers, even/odd mirror classes solved apart), kept on its
+    surface: the receptance between a receiver DOF and a track-interface DOF, and
+    between two receivers in different directions, is reciprocal, H_ab = H_ba."""
+    fixed = ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=80.0)
+    mats = [dict(name=f"layer_{k + 1}", thickness_m=T, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
+            for k in range(2)]
+    ab = ground.absorbing_ground(modal.damp(fixed, 4e-4), mats, size_x_m=LX, size_y_m=LY, spacing_m=H,
+                                 nz_cells=NZ, receivers_xy_m=np.array([[2.5, 2.0], [3.5, 2.0]]),
+                                 track_half_width_m=1.0, scheme="sbp4")
+    recv = ab.group("receivers")
+    track = ab.group("track_interface")
+    assert recv.size == 6 and track.size > 10
+    assert np.all(ab.coords[track, 0] <= 1.0 + 1e-9) and np.all(np.abs(ab.coords[track, 2]) < 1e-9)
+    t_z = track[(ab.component[track] == 2) & (np.abs(ab.coords[track, 1] - 1.5) < 0.26)][0]
+    r_z = recv[ab.component[recv] == 2][0]
+    r_x = recv[ab.component[recv] == 0][1]
+    for i, j in ((t_z, r_z), (t_z, r_x), (r_z, r_x)):
+        h = irf.receptance(ab, [i, j], [i, j], [5.0, 12.0, 31.0])
+        assert np.abs(h[0, 1]).min() > 1e-3 * np.abs(h[0, 0]).max()   # a real transfer, not round-off
+        np.testing.assert_allclose(h[0, 1], h[1, 0], rtol=1e-8)
+
+
 def test_symmetric_enrichment_equals_the_general_petrov_galerkin_path(monkeypatch):
     """The SBP fast path of the enrichment (one solve per class, eigh) gives the same
     enriched layer as the general path (left and right solves, dgeev)."""
