@@ -79,7 +79,8 @@ def main() -> None:
                     help="stdout of an earlier run with the same --response: its printed rows are put first")
     args = ap.parse_args()
     ref = Response.load(args.response)
-    run = ref.attrs["provenance"]["workflow"]["config_section"]
+    section = ref.attrs["provenance"]["workflow"]["config_section"]
+    run = section.get("run", section)          # the response section holds {"run": ..., "health": ...}
     system = run["system"]
     irf_path = Path(args.response).parents[1] / "system" / system / "irf.h5"
     irf = ModalIRF.load(irf_path)
