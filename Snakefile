@@ -15,6 +15,7 @@ configfile: "config/config.yaml"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/resources.smk"
 include: "workflow/rules/verify.smk"
 include: "workflow/rules/layers.smk"
 include: "workflow/rules/ground.smk"

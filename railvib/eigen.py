@@ -767,6 +767,14 @@ class _Accepted:
         return _assemble(self.lams, self.rights, self.lefts, self.imags, lam_max)
 
 
+def _eta(t0: float, covered: float, lam_start: float, lam_max: float) -> str:
+    """Elapsed time and the time left of a slicer that has certified the band up to
+    ``covered`` (railvib.progress: the work taken to grow with the mode count)."""
+    from railvib import progress
+
+    return progress.eta(t0, progress.band_fraction(covered, lam_start, lam_max))
+
+
 def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes: int, symmetric: bool,
                    krylov: str, tol: float, lam_start: float, concurrent: int, counting, progress,
                    biorthonormalise: bool = True, fold_tail: float | None = None):
@@ -823,6 +831,9 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
             say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2 ({krylov}), {s.lam_r.size} eigenvalues, "
                 f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz")
         s = None
+        if np.isfinite(covered):
+            say(f"round {n_rounds}: certified to {np.sqrt(max(min(covered, lam_max), 0)) / (2 * np.pi):.2f} of "
+                f"{np.sqrt(lam_max) / (2 * np.pi):.2f} Hz, {_eta(t0, covered, lam_start, lam_max)}")
         stalled = stalled + 1 if covered == before else 0
         if stalled >= 5:
             raise RuntimeError(f"band solver: 5 rounds without extending the certified range beyond "
@@ -1006,7 +1017,7 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
             if progress:
                 progress(f"slice {n_slices}: shift {sigma:.6g} rad^2/s^2 ({krylov}), {k} eigenvalues, "
                          f"accepted {got}, certified up to f = {np.sqrt(max(s.hi, 0)) / (2 * np.pi):.2f} Hz, "
-                         f"{s.seconds:.1f} s")
+                         f"{s.seconds:.1f} s, {_eta(t0, covered, 0.0, lam_max)}")
             if stash is not None and stash.lo <= covered:
                 got = acc.take(stash)
                 covered = acc.covered

@@ -91,6 +91,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from railvib import contact
+from railvib.progress import eta as progress_eta
 from railvib._checks import positive
 from railvib.system import ModalIRF
 
@@ -562,7 +563,7 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
         store(n + 1, eta)
         if n + 1 in marks:
             say(f"step {n + 1}/{n_t - 1} (t = {t[n + 1]:.2f} s): {int(np.count_nonzero(on[:, m]))} wheels on the "
-                f"model, max contact force {F.max() / 1e3:.1f} kN, {time.perf_counter() - t0:.1f} s")
+                f"model, max contact force {F.max() / 1e3:.1f} kN, {progress_eta(t0, (n + 1) / (n_t - 1))}")
     F_peak = out_F.max(axis=1)
     y_on = (out_y > y_nodes[0]) & (out_y < y_nodes[-1])
     F_on = np.where(y_on, out_F, 0.0).max(axis=1)

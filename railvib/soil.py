@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from railvib import eigen, fdgrid, stencils
+from railvib.progress import eta as progress_eta
 from railvib.modalset import ModalSet
 
 log = logging.getLogger(__name__)
@@ -291,9 +292,10 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     for res in _run_classes(jobs, int(solver.get("workers", 1))):
         for line in res[-1]:
             say(line)
-        say(f"class {res[0] + 1}/{len(classes)} parity {res[1]}: {res[2]} DOFs, {res[3].size} modes "
-            f"({res[6]['method']}), {res[6]['class_seconds']:.1f} s")
         results.append(res)
+        say(f"class {res[0] + 1}/{len(classes)} parity {res[1]}: {res[2]} DOFs, {res[3].size} modes "
+            f"({res[6]['method']}), {res[6]['class_seconds']:.1f} s; {len(results)} of {len(classes)} classes done, "
+            f"{progress_eta(t_start, len(results) / len(classes))}")
     for i, parity, q_size, lam_c, phi, psi, band_health, _ in sorted(results, key=lambda r: r[0]):
         lams.append(lam_c)
         phis.append(phi)

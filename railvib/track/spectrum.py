@@ -35,6 +35,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from railvib import progress
+
 log = logging.getLogger(__name__)
 
 
@@ -419,9 +421,9 @@ def band_modes(k: sp.spmatrix, m: sp.spmatrix, lam_max: float, *, lam_shift: flo
         if prev_q is not None:
             orth = max(orth, _orth_error(m, q, prev_q))
         resid = max(resid, _residual(k, m, lam, q))
-        log.info("band modes: slice %d/%d, %.2f-%.2f Hz: %d modes, %d solves so far, %.1f s", len(lams) + 1,
+        log.info("band modes: slice %d/%d, %.2f-%.2f Hz: %d modes, %d solves so far, %s", len(lams) + 1,
                  len(bounds) - 1, math.sqrt(max(a, 0.0)) / (2 * math.pi), math.sqrt(b) / (2 * math.pi), lam.size,
-                 stats["n_solves"], time.perf_counter() - t0)
+                 stats["n_solves"], progress.eta(t0, progress.band_fraction(b, bounds[0], lam_max)))
         lams.append(lam)
         vecs.append(project(q))
         prev_q = q

@@ -46,30 +46,6 @@ def solver_threads():
     return int((config.get("solver") or {}).get("threads", workflow.cores))
 
 
-# Peak memory (MB) the heavy stages declare as resources.mem_mb, so that
-# `snakemake --resources mem_mb=24000` never starts two stages that together would
-# not fit. Measured peak resident memory with a margin of about 1.5 (default, at
-# least 1 GB) or 1.15 (thesis): default preset sampled every second over the
-# stage's processes on 2026-12-22 (the damping study and the embankment tracks,
-# issue 20); thesis preset from benchmarks/README.md (stage runs of 2026-12-18/21;
-# the thesis track with pypardiso 9.9 GB; its rail flexibility was not measured
-# and is given the track's figure).
-STAGE_MEM_MB = {
-    "default": dict(layer_eigen=1100, scale_layer=1000, couple_ground=1100, fix_ground=1000, scale_ground=1000,
-                    damp_ground=1000,
-                    boundary_damp_ground=1000, track_modes=3500, rail_flexibility=3000),
-    "thesis": dict(layer_eigen=14000, scale_layer=17500, couple_ground=21500, fix_ground=22500, scale_ground=8000,
-                   damp_ground=15000,
-                   boundary_damp_ground=24000, track_modes=11500, rail_flexibility=11500),
-}
-
-
-def stage_mem_mb(rule):
-    """resources.mem_mb of a heavy stage for the config's preset (STAGE_MEM_MB)."""
-    preset = config.get("preset")
-    return STAGE_MEM_MB.get(preset, STAGE_MEM_MB["thesis"])[rule]
-
-
 # ------------------------------------------------------------------ mesh study (Sec. 4.6)
 def mesh_study_layers():
     """Layer ids of the mesh study, one per in-plane spacing (config.mesh_study)."""

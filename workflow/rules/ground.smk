@@ -19,7 +19,7 @@ rule scale_layer:
         scaling=scale_params,
         code=STAGE_CODE["scale_layer"],
     resources:
-        mem_mb=stage_mem_mb("scale_layer"),
+        **stage_resources("scale_layer"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -44,9 +44,9 @@ rule couple_ground:
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
         constraint_spacing_m=ground_constraint_spacing(),
         code=STAGE_CODE["couple_ground"],
-    threads: solver_threads()
+    threads: stage_threads("couple_ground")
     resources:
-        mem_mb=stage_mem_mb("couple_ground"),
+        **stage_resources("couple_ground"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -75,9 +75,9 @@ rule fix_ground:
         code=STAGE_CODE["fix_ground"],
     wildcard_constraints:
         ground=FIXED_GROUNDS_RE,
-    threads: solver_threads()
+    threads: stage_threads("fix_ground")
     resources:
-        mem_mb=stage_mem_mb("fix_ground"),
+        **stage_resources("fix_ground"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -103,7 +103,7 @@ rule scale_ground:
     wildcard_constraints:
         ground=SCALED_GROUNDS_RE,
     resources:
-        mem_mb=stage_mem_mb("scale_ground"),
+        **stage_resources("scale_ground"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -125,7 +125,7 @@ rule damp_ground:
         alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha"],
         code=STAGE_CODE["damp_ground"],
     resources:
-        mem_mb=stage_mem_mb("damp_ground"),
+        **stage_resources("damp_ground"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -153,9 +153,9 @@ rule boundary_damp_ground:
         track_half_width_m=track_footprint_half_width(),
         scheme=fd_scheme(),
         code=STAGE_CODE["boundary_damp_ground"],
-    threads: solver_threads()
+    threads: stage_threads("boundary_damp_ground")
     resources:
-        mem_mb=stage_mem_mb("boundary_damp_ground"),
+        **stage_resources("boundary_damp_ground"),
     conda:
         "../envs/railvib.yaml"
     script:

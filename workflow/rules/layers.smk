@@ -15,9 +15,9 @@ rule layer_eigen:
         spec=lambda wc: naming.parse_layer_id(wc.layer).as_dict(),
         solver=solver_options(),
         code=STAGE_CODE["layer_eigen"],
-    threads: solver_threads()
+    threads: stage_threads("layer_eigen")
     resources:
-        mem_mb=stage_mem_mb("layer_eigen"),
+        **stage_resources("layer_eigen"),
     conda:
         "../envs/railvib.yaml"
     script:

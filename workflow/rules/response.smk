@@ -19,7 +19,9 @@ rule couple_track:
         f_max_hz=lambda wc: system_entry(wc.system)["f_max_hz"],
         constraint_spacing_m=lambda wc: system_entry(wc.system)["constraint_spacing_m"],
         code=STAGE_CODE["couple_track"],
-    threads: solver_threads()
+    threads: stage_threads("couple_track")
+    resources:
+        **stage_resources("couple_track"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -41,6 +43,8 @@ rule irf:
         section=section_irf,
         expect=expected_inputs,
         code=STAGE_CODE["irf"],
+    resources:
+        **stage_resources("irf"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -67,6 +71,8 @@ rule response:
         code=STAGE_CODE["response"],
     wildcard_constraints:
         run=r"r[0-9a-f]{10}",
+    resources:
+        **stage_resources("response"),
     conda:
         "../envs/railvib.yaml"
     script:

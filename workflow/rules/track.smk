@@ -17,9 +17,9 @@ rule track_modes:
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         f_max_hz=lambda wc: track_entry(wc.track)["f_max_hz"],
         code=STAGE_CODE["track_modes"],
-    threads: solver_threads()
+    threads: stage_threads("track_modes")
     resources:
-        mem_mb=stage_mem_mb("track_modes"),
+        **stage_resources("track_modes"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -42,6 +42,8 @@ rule damp_track:
         beta_s=lambda wc: float(wc.beta),
         alpha_1_s=lambda wc: track_entry(wc.track)["alpha_1_s"],
         code=STAGE_CODE["damp_track"],
+    resources:
+        **stage_resources("damp_track"),
     conda:
         "../envs/railvib.yaml"
     script:
@@ -64,7 +66,7 @@ rule rail_flexibility:
         inputs=lambda wc: track_entry(wc.track)["inputs"],
         code=STAGE_CODE["rail_flexibility"],
     resources:
-        mem_mb=stage_mem_mb("rail_flexibility"),
+        **stage_resources("rail_flexibility"),
     conda:
         "../envs/railvib.yaml"
     script:
