@@ -84,9 +84,10 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from railvib import fdgrid, progress, soil
+from railvib import fdgrid, soil
 from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
 from railvib.modalset import ModalSet
+from railvib.progress import eta as progress_eta
 
 log = logging.getLogger(__name__)
 
@@ -485,7 +486,7 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         for line in res["lines"]:
             say(line)
         results.append(res)
-        say(f"{len(results)} of {len(classes)} classes done, {progress.eta(t_start, len(results) / len(classes))}")
+        say(f"{len(results)} of {len(classes)} classes done, {progress_eta(t_start, len(results) / len(classes))}")
     lams, phis, psis, is_enr = [], [], [], []
     band_info, enr_info = [], []
     max_imag_band, biorth_band = 0.0, 0.0

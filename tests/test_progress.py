@@ -53,3 +53,14 @@ def test_layer_classes_report_elapsed_and_left():
     done = [ln for ln in lines if "classes done" in ln]
     assert len(done) == 8
     assert done[-1].split(";")[1].startswith(" 8 of 8 classes done") and "elapsed, about" in done[-1]
+
+
+def test_enriched_layer_classes_report_elapsed_and_left():
+    from railvib.enrich import enriched_layer_modes
+
+    lines = []
+    enriched_layer_modes((6.0, 5.0, 2.0), (0.5, 0.5, 0.4), 1.0e8, 0.3, 2000.0, 60.0, constraint_spacing_m=1.0,
+                         progress=lines.append)
+    done = [ln for ln in lines if "classes done" in ln]
+    assert len(done) == 8 and done[-1].startswith("8 of 8 classes done") and "elapsed, about" in done[-1]
+    enriched_layer_modes((6.0, 5.0, 2.0), (0.5, 0.5, 0.4), 1.0e8, 0.3, 2000.0, 60.0, constraint_spacing_m=1.0)
