@@ -26,7 +26,8 @@ include: "workflow/rules/surface.smk"
 
 
 rule all:
+    """Target: every study the chain can build (railvib.studies.STUDIES; a refused study,
+    such as the trench while its ground is not built, is left out)."""
     input:
-        study_targets("mesh_size"),
-        study_targets("youngs_modulus"),
+        [f for s in ready_studies() for f in study_targets(s)],
     default_target: True

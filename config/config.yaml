@@ -549,7 +549,7 @@ unevenness:
   # down to 0.15 m. One seed for all classes: as Omega_c is common to the FRA classes,
   # profiles of different classes then differ only by amplitude, isolating the class
   # effect (Sec. 7.3.1).
-  wavelength_min_m: 0.15             # lower bound; each run uses max(this, speed / ground_mesh.f_max_hz.track_ground_coupling): shorter waves excite above the model's band (common.smk)
+  wavelength_min_m: 0.15             # lower bound; each run uses max(this, speed / ground_mesh.f_max_hz.track_ground_coupling): shorter waves excite above the model's band (railvib.plan.clamped_unevenness)
   wavelength_max_m: 304.8
   n_components: 4000
   seed: 2016

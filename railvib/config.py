@@ -65,6 +65,8 @@ from typing import Any, Iterator, Mapping
 import jsonschema
 import yaml
 
+from railvib.studies import STUDY_NAMES  # the one list of studies (standard library only)
+
 __all__ = [
     "ConfigError",
     "DEFAULT_SCHEMA_PATH",
@@ -93,29 +95,6 @@ DEFAULT_SCHEMA_PATH = Path(__file__).parents[1] / "workflow/schemas/config.schem
 
 #: Train names the studies may use (Tables 6-4, 7-4 ... 7-7).
 KNOWN_TRAINS = ("thalys", "eurostar", "ice", "freight", "tram")
-
-#: Study names (the schema enumerates the same set).
-STUDY_NAMES = (
-    "reference",
-    "validation_leuze_2012",
-    "validation_mevergnies_2005",
-    "mesh_size",
-    "vehicle_type",
-    "vehicle_speed",
-    "rail_unevenness",
-    "rail_profile",
-    "rail_pad_stiffness",
-    "sleeper_spacing",
-    "track_stiffness",
-    "embankment",
-    "youngs_modulus",
-    "poisson_ratio",
-    "density",
-    "damping_ratio",
-    "under_sleeper_pad",
-    "under_ballast_mat",
-    "trench",
-)
 
 #: Top-level sections that may differ between presets (the only ones the overlay
 #: config/thesis.yaml holds); everything else is a shared thesis table, written once in

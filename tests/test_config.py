@@ -150,7 +150,7 @@ def test_default_preset_is_small(cfg_default):
 def test_studies_enumerated_and_complete(cfg_default):
     schema = yaml.safe_load(DEFAULT_SCHEMA_PATH.read_text())
     assert schema["$schema"].endswith("2020-12/schema")
-    assert tuple(schema["properties"]["studies"]["propertyNames"]["enum"]) == STUDY_NAMES
+    assert "enum" not in schema["properties"]["studies"]["propertyNames"]   # listed once: railvib.studies
     assert tuple(cfg_default["studies"]) == STUDY_NAMES
     for study, case in study_cases(cfg_default):
         assert case.isidentifier() and case == case.lower()
@@ -225,7 +225,7 @@ BAD = [
      r"ground_mesh\.nz_cells_per_layer = 4.*>= 5"),
     ("mesh_study nz_cells < 5", _set(("mesh_study", "nz_cells"), 3),
      r"mesh_study\.nz_cells = 3"),
-    ("unknown study", _add_study, r"studies: key 'layer_thickness' is not allowed"),
+    ("unknown study", _add_study, r"studies: key 'layer_thickness' is not a known study; allowed: reference, validation_leuze_2012"),
     ("unknown train", _set(("studies", "vehicle_type", "cases", "tram", "train"), "maglev"),
      r"studies\.vehicle_type\.cases\.tram\.train = 'maglev': unknown train; known trains: thalys"),
     ("unknown reference train", _set(("reference", "train"), "tgv"),

@@ -1,6 +1,6 @@
 # The ground chain of Sec. 5.4 (Figures 5-8 to 5-12): layer modes scaled to each
 # layer's material, layers coupled, boundaries fixed, Rayleigh damping, absorbing
-# dampers. A ground is keyed by its layers and mesh (common.smk: GROUNDS); beta
+# dampers. A ground is keyed by its layers and mesh (railvib.plan); beta
 # enters only from damp_ground on, so a damping study reruns only the last two steps.
 
 

@@ -1,6 +1,6 @@
 # Track-ground coupling, IRFs, the train passage and its indicators (Sec. 5.4-5.6, 2.5).
 # A system is keyed by its ground and track files and the coupling settings, a run by
-# its system, train, speed, unevenness, time and contact (common.smk: SYSTEMS, RUNS).
+# its system, train, speed, unevenness, time and contact (railvib.plan).
 
 
 rule couple_track:
@@ -67,7 +67,7 @@ rule response:
         expect=expected_inputs,
         run=lambda wc: run_entry(wc.run),
         health=config["response_health"],
-        cases=lambda wc: sorted(f"{s}/{c}" for (s, c), r in RUN_OF_CASE.items() if r == wc.run),
+        cases=run_cases,
         code=STAGE_CODE["response"],
     wildcard_constraints:
         run=r"r[0-9a-f]{10}",

@@ -27,12 +27,6 @@ rule plot_mesh_study:
         "../scripts/plot_mesh_study.py"
 
 
-rule study_mesh_size:
-    """Target: the mesh-size study of Sec. 4.6."""
-    input:
-        study_targets("mesh_size"),
-
-
 rule ground_reference:
     """Target: the reference ground of Table 7-3, through the whole chain of Sec. 5.4,
     and its free coupled modes (Figure 5-9)."""
@@ -80,8 +74,8 @@ rule study_indicators:
 
 # One plotting rule per study with distance figures (their file names carry the
 # thesis' figure numbers, not the study name).
-for _study in [s for s in config["studies"] if distance_figures(s)]:
-    _kb, _ppv = distance_figures(_study)
+for _study in [s for s in config["studies"] if rvstudies.study(s).distance_figures]:
+    _kb, _ppv = rvstudies.figure_stems(_study)[:2]
 
     rule:
         """Figures KB_F,max and PPV against distance from the track centre for every case
@@ -103,7 +97,7 @@ for _study in [s for s in config["studies"] if distance_figures(s)]:
             expect=expected_inputs,
             n_rows=3 * len(config["receivers"]["distances_m"]) * len(study_cases_of(_study)),
             title=lambda wc, _s=_study: config["studies"][_s].get("description", _s),  # data, not a template
-            figures=list(DISTANCE_FIGURES[_study]),
+            figures=list(rvstudies.study(_study).distance_figures),
             code=STAGE_CODE["plot_study_distance"],
         conda:
             "../envs/railvib.yaml"
@@ -111,14 +105,23 @@ for _study in [s for s in config["studies"] if distance_figures(s)]:
             "../scripts/plot_study_distance.py"
 
 
-rule study_youngs_modulus:
-    """Target: Sec. 7.4.1, Table 7-13: all ground layers' Young's modulus x 0.8, 1.0,
-    1.2, 1.5 with the reference train (Figs. 7-27, 7-28 and the indicators table)."""
-    input:
-        study_targets("youngs_modulus"),
+# One target rule per study of the config (railvib.studies.STUDIES names it: study_<name>,
+# validation_leuze, validation_mevergnies): its figures and its table. A study whose cases
+# need a stage the chain does not build yet (trench) is refused with the reason.
+for _s in [rvstudies.study(s) for s in config["studies"]]:
+
+    rule:
+        """Target: one study of the thesis (railvib.studies.STUDIES), its figures and its table."""
+        name:
+            f"{_s.target}"
+        input:
+            study_target_input(_s.name),
+
+    # its description in --list-target-rules: the study's section and description in the config
+    workflow.get_rule(_s.target).docstring = study_target_doc(_s.name)
 
 
-rule study_reference:
-    """Target: Sec. 7.1, the reference case (Figs. 7-1, 7-2)."""
+rule figures:
+    """Target: every figure of every study the chain can build (railvib.studies.STUDIES)."""
     input:
-        study_targets("reference"),
+        [f for s in ready_studies() for f in PLAN.figure_files(s)],

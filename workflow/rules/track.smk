@@ -1,5 +1,5 @@
 # The finite-element track of Sec. 5.3 (the thesis' ANSYS model) and its damping.
-# A track is keyed by the config data that define it (common.smk: TRACKS), so a
+# A track is keyed by the config data that define it (railvib.plan), so a
 # ground-only study never reruns these rules.
 
 

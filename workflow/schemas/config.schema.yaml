@@ -658,24 +658,6 @@ properties:
     type: object
     description: study definitions of Ch. 4 (mesh size), 6 (validation), 7 (parametric) and 8 (mitigation)
     propertyNames:
-      enum:
-        - reference
-        - validation_leuze_2012
-        - validation_mevergnies_2005
-        - mesh_size
-        - vehicle_type
-        - vehicle_speed
-        - rail_unevenness
-        - rail_profile
-        - rail_pad_stiffness
-        - sleeper_spacing
-        - track_stiffness
-        - embankment
-        - youngs_modulus
-        - poisson_ratio
-        - density
-        - damping_ratio
-        - under_sleeper_pad
-        - under_ballast_mat
-        - trench
+      $ref: "#/$defs/label"
+      description: "a study of railvib.studies.STUDIES (railvib.config checks the name: the list is kept there only)"
     additionalProperties: {$ref: "#/$defs/study"}
