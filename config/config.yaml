@@ -117,6 +117,13 @@ ground_mesh:
   size_x_m: 25.0                  # lateral extent from the symmetry plane x = 0 (Sec. 5.4: 25 m)
   size_y_m: 20.15                 # along the track; thesis 50.05 m (= 77 x 0.65 m)
   spacing_m: 1.0                  # in-plane node spacing; thesis 0.65 m (Sec. 5.7)
+  # Sec. 8.3 trench grounds (railvib.trench): layer 1 is split into two blocks whose edges
+  # (the trench faces: 10/11 m and 9.5/11.5 m) must be nodes of the lateral grid, so the
+  # 2.0 m trench needs 0.5 m. Every case of the trench study (the trench-free one too)
+  # uses it, so the insertion loss compares equal grids. Measured (tests/test_trench.py):
+  # two touching blocks 8 cells wide coupled on a layer gave 12 spurious modes below
+  # 105 Hz (2 % off the unsplit ground); 16 cells: 0.07 %. At 0.5 m the blocks are 19-28 cells.
+  trench_spacing_x_m: 0.5         # lateral spacing of the trench study's grounds (absent: spacing_m)
   nz_cells_per_layer: 8           # cells through each layer's thickness (Sec. 4.6/5.7; >= 5 for the boundary stencils)
   enrichment: true                # residual-flexibility enrichment of the layer modes at the constraint lattice (railvib.enrich); measured: fixing error 1.10 -> 6.9e-5
   fd_scheme: sbp4                 # layer FD scheme: sbp4 = symmetric staggered SBP energy form (railvib.sbp: Newton's third law, reciprocity, real modes); w-afda = the thesis' Sec. 4.4 scheme (docs/fd_scheme.md)

@@ -388,7 +388,7 @@ def _enriched_class(job) -> dict:
 def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing_m: float | None,
                          solver: dict | None = None, shift_hz: float | None = None,
                          complex_pairs: str = "realify", progress=None, scheme: str = "w-afda",
-                         load_faces=None, held: bool = False) -> ModalSet:
+                         load_faces=None, held=False) -> ModalSet:
     """Free-free layer modes <= f_max plus residual-flexibility Ritz pairs.
 
     Parameters
@@ -413,10 +413,10 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         Receives progress lines; defaults to logging.
     scheme : str
         The finite-difference scheme, as in :func:`railvib.soil.layer_modes`.
-    held : bool
-        Hold the ground's fixed ends and symmetry plane in the FD problem, as in
-        :func:`railvib.soil.layer_modes` (``"sbp4"`` only); load only faces that are
-        not held (the interfaces).
+    held : bool or mapping
+        Hold the ground's fixed ends and symmetry plane (True), or the faces of a face
+        -> components map, in the FD problem, as in :func:`railvib.soil.layer_modes`
+        (``"sbp4"`` only); load only faces that are not held (the interfaces).
 
     Returns
     -------
@@ -468,8 +468,8 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     k, m = fdgrid.system_matrices(grid, E, nu, rho)
     e_op, kept_xyz, kept_comp, virtual, face = soil.face_operator(grid, held)
     lam_max = (2 * math.pi * f_max) ** 2
-    if held and load_faces is not None:
-        on_held = sorted(set(load_faces) & {f for f, c in soil.HELD_FACES.items() if len(c) == 3})
+    if soil.held_faces(held) and load_faces is not None:
+        on_held = sorted(set(load_faces) & {f for f, c in soil.held_faces(held).items() if len(c) == 3})
         if on_held:
             raise ValueError(f"load faces {on_held} are held at every point; load the free faces only")
     sel = load_points(face, kept_xyz, kept_comp, cs, faces=load_faces)
@@ -535,8 +535,8 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
         shift_hz=shift_hz, shift_rad2_s2=shift,
         min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
         total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=band_info, enrichment_classes=enr_info,
-        held_faces={f: list(c) for f, c in soil.HELD_FACES.items()} if held else {},
-        held_dofs=int(soil.held_dofs(grid).sum()) if held else 0,
+        held_faces={f: list(c) for f, c in soil.held_faces(held).items()},
+        held_dofs=int(soil.held_dofs(grid, held).sum()) if soil.held_faces(held) else 0,
         band_seconds=round(t_band, 3), enrichment_seconds=round(t_enr, 3), seconds=round(seconds, 3))
     mass_kept = soil._kept_mass(e_op, m, virtual)
     groups = soil.face_groups(grid, kept_xyz, face)
@@ -544,7 +544,7 @@ def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing
     provenance = dict(stage="layer_eigen", scheme=soil.SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
                       size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
                       youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=True, held=bool(held),
+                      f_max_hz=float(f_max), solver=solver, symmetry=True, held=bool(soil.held_faces(held)),
                       enrichment=dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
                                       constraint_spacing_m=cs, shift_hz=shift_hz,
                                       loads="face-operator rows at the lattice points of each face"))

@@ -91,17 +91,21 @@ def rayleigh_wave_speed(vs_m_s: float, nu: float) -> float:
     return vs_m_s * 0.5 * (lo + hi)
 
 
-def place_layer(ms: ModalSet, depth_m: float, name: str) -> ModalSet:
-    """The layer's modes with z shifted by ``depth_m`` and groups prefixed ``name:``.
+def place_layer(ms: ModalSet, depth_m: float, name: str, x0_m: float = 0.0) -> ModalSet:
+    """The layer's modes with z shifted by ``depth_m`` (and x by ``x0_m``: a layer-1
+    block beside a trench, :mod:`railvib.trench`) and groups prefixed ``name:``.
 
     Bare face names are kept too so that :func:`railvib.modal.couple` merges them.
     """
     coords = ms.coords.copy()
     coords[:, 2] += depth_m
+    coords[:, 0] += x0_m
     groups = dict(ms.groups)
     groups.update({f"{name}:{k}": v for k, v in ms.groups.items() if ":" not in k})
     attrs = dict(ms.attrs)
     attrs["layer"] = dict(name=name, depth_m=float(depth_m))
+    if x0_m:
+        attrs["layer"]["x0_m"] = float(x0_m)
     return ms.replace(coords=coords, groups=groups, attrs=attrs)
 
 
@@ -426,17 +430,17 @@ def _split_classes(sets, C, weights, split: bool, say):
 
 # --------------------------------------------------------------------- chain steps
 def scaled_layer(base: ModalSet, *, E_ratio: float, rho_ratio: float, depth_m: float, name: str,
-                 f_max_hz: float | None) -> ModalSet:
+                 f_max_hz: float | None, x0_m: float = 0.0) -> ModalSet:
     """Layer ``name`` from a base eigen-analysis: exact material scaling (Sec. 3.11),
     truncation to the layer's cut-off (``None``: keep every mode, as for an enriched
     basis whose residual-flexibility Ritz pairs lie above the band), placement at its
-    depth."""
+    depth (and at ``x0_m`` m from the symmetry plane: a layer-1 block beside a trench)."""
     from railvib import modal
 
     scaled = modal.scale(base, E_ratio=E_ratio, rho_ratio=rho_ratio)
     if f_max_hz is not None:
         scaled = scaled.below(f_max_hz)
-    return place_layer(scaled, depth_m, name)
+    return place_layer(scaled, depth_m, name, x0_m)
 
 
 def _layer_names(layers: list[ModalSet]) -> list[str]:
@@ -661,7 +665,7 @@ def scaled_ground(base: ModalSet, *, E_ratio: float, rho_ratio: float, f_max_hz:
     return out.replace(attrs={**out.attrs, "health": health})
 
 
-def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m: float,
+def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: float, spacing_m,
                      nz_cells: int, receivers_xy_m, track_half_width_m: float, mirror_split: bool = True,
                      dofs: str = "surface", workers: int = 1, progress=None, scheme: str = "w-afda"):
     """Add the Lysmer boundary dampers (Sec. 3.9) and record the receiver and
@@ -672,7 +676,10 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     ``dofs="surface"`` keeps the ground surface z = 0 only (the receivers and the
     track interface: all that the later stages read), ``"all"`` every DOF of ``dms``.
     ``scheme`` is the layers' FD scheme (the dampers' face weights,
-    :func:`boundary_dampers`)."""
+    :func:`boundary_dampers`); ``spacing_m`` the in-plane spacing (m), or (hx, hy)
+    when they differ (a trench ground's finer lateral grid). ``materials`` names the
+    sets whose far side x = L_x is damped (a trench ground: the outer layer-1 block,
+    not the inner one, whose face x = x_in is the trench's)."""
     from railvib import modal
 
     if dofs not in ("surface", "all"):
@@ -680,8 +687,9 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
 
     layers = [(m["name"], LayerMaterial(m["thickness_m"], m["youngs_modulus_pa"], m["poisson_ratio"],
                                         m["density_kg_m3"])) for m in materials]
-    cells_x = max(1, round(size_x_m / spacing_m))
-    cells_y = max(1, round(size_y_m / spacing_m))
+    hx, hy = np.broadcast_to(np.asarray(spacing_m, dtype=float), (2,))
+    cells_x = max(1, round(size_x_m / hx))
+    cells_y = max(1, round(size_y_m / hy))
     c_sel, c = boundary_dampers(dms, layers, size_x_m=size_x_m, size_y_m=size_y_m,
                                 spacing_xy_m=(size_x_m / cells_x, size_y_m / cells_y), nz_cells=nz_cells,
                                 scheme=scheme)

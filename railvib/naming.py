@@ -62,6 +62,22 @@ class LayerSpec:
     held: bool = False
     """The ground's fixed ends and symmetry plane held at every point in the layer's FD
     problem (railvib.soil.HELD_FACES; sbp4 only); the id carries ``_held``."""
+    held_x0: bool = True
+    """With ``held``: whether u_x on the block's face x = 0 is held too (the symmetry
+    plane). False for a block that does not reach the symmetry plane (the outer layer-1
+    block beside a trench, Sec. 8.3: only its ends held, railvib.soil.HELD_ENDS); the id
+    then carries ``_heldy``."""
+
+    @property
+    def held_faces(self) -> dict:
+        """The held faces as face -> components (the ``held`` argument of
+        railvib.soil.layer_modes); {} when not held."""
+        if not self.held:
+            return {}
+        faces = {"face_y0": (0, 1, 2), "face_y1": (0, 1, 2)}
+        if self.held_x0:
+            faces["face_x0"] = (0,)
+        return faces
 
     @property
     def every_face_point(self) -> bool:
@@ -85,7 +101,7 @@ class LayerSpec:
 
 _NUM = r"[0-9]+(?:\.[0-9]+)?"
 LAYER_ID_RE = (rf"L{_NUM}x{_NUM}x{_NUM}_h{_NUM}x{_NUM}x{_NUM}_E{_NUM}_nu{_NUM}_rho{_NUM}_f{_NUM}(?:_c{_NUM})?"
-               rf"(?:_sbp4)?(?:_held)?")
+               rf"(?:_sbp4)?(?:_heldy?)?")
 """Regular expression of a layer id (a Snakemake wildcard constraint)."""
 ENRICHED_FACES_ALL_POINTS = ("face_z0", "face_z1", "face_y0", "face_y1", "face_x0")
 """Faces loaded by an every-point enrichment of a free layer: the interfaces, the fixed
@@ -106,7 +122,7 @@ def layer_id(spec: LayerSpec) -> str:
     scheme = "_sbp4" if spec.fd_scheme == "sbp4" else ""
     if spec.held and spec.fd_scheme != "sbp4":
         raise ValueError("held faces need fd_scheme 'sbp4' (the W-AFDA grid has no tangential face DOFs)")
-    held = "_held" if spec.held else ""
+    held = ("_held" if spec.held_x0 else "_heldy") if spec.held else ""
     return (f"L{size}_h{spacing}_E{fmt(spec.youngs_modulus_pa)}_nu{fmt(spec.poisson_ratio)}"
             f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}{enrich}{scheme}{held}")
 
@@ -114,12 +130,13 @@ def layer_id(spec: LayerSpec) -> str:
 def parse_layer_id(text: str) -> LayerSpec:
     """Inverse of :func:`layer_id`; ValueError for text that is not a layer id."""
     m = re.fullmatch(rf"L({_NUM})x({_NUM})x({_NUM})_h({_NUM})x({_NUM})x({_NUM})_E({_NUM})_nu({_NUM})"
-                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?(_sbp4)?(_held)?", text)
+                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?(_sbp4)?(_heldy?)?", text)
     if not m:
         raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
     v = [None if g is None else float(g) for g in m.groups()[:-2]]
     scheme = "sbp4" if m.group(12) else "w-afda"
-    spec = LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10], scheme, bool(m.group(13)))
+    spec = LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10], scheme, bool(m.group(13)),
+                     m.group(13) != "_heldy")
     if spec.held and scheme != "sbp4":
         raise ValueError(f"{text!r}: held faces need the sbp4 scheme")
     return spec

@@ -28,8 +28,15 @@ changes:
 :class:`Plan` builds these registries for one validated config; the workflow's
 ``common.smk`` makes one at parse time and its input functions look up in it.
 
+A trench case (Sec. 8.3) has a ground of its own: layer 1 as two blocks either side of
+the trench (:mod:`railvib.trenchplan`), each a layer eigen-analysis of its width; every
+ground of a study with a trench case, the trench-free one too, is on the lateral grid
+``ground_mesh.trench_spacing_x_m`` (:meth:`Plan.trench_problem` says why a config
+cannot build one).
+
 This module is imported while Snakemake parses the workflow: standard library,
-:mod:`railvib.config` (yaml, jsonschema) and :mod:`railvib.naming` only, no numpy.
+:mod:`railvib.config` (yaml, jsonschema), :mod:`railvib.naming` and
+:mod:`railvib.trenchplan` only, no numpy.
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ from typing import Mapping
 from railvib import config as rvconfig
 from railvib import naming
 from railvib import studies as rvstudies
+from railvib import trenchplan
 
 __all__ = [
     "Plan",
@@ -117,12 +125,14 @@ def train_run(cfg: Mapping, system_key: str, case: Mapping) -> dict:
                 time=dict(cfg["time"]), contact=dict(cfg["contact"]), run_in_m=rvconfig.RUN_IN_M)
 
 
-def family_signature(layers) -> tuple:
+def family_signature(layers, extra=()) -> tuple:
     """The layers ``[(t, E, nu, rho)]`` with E and rho relative to the first layer's (12
-    significant digits): grounds with equal signatures differ by one factor on every
-    layer's E and one on every layer's rho."""
+    significant digits), and ``extra`` (a trench's edges and the lateral grid): grounds
+    with equal signatures differ by one factor on every layer's E and one on every
+    layer's rho."""
     _, e1, _, rho1 = layers[0]
-    return tuple((t, float(f"{E / e1:.12g}"), nu, float(f"{rho / rho1:.12g}")) for t, E, nu, rho in layers)
+    return tuple((t, float(f"{E / e1:.12g}"), nu, float(f"{rho / rho1:.12g}")) for t, E, nu, rho in layers) \
+        + tuple(extra)
 
 
 def add_ground_families(grounds: dict) -> dict:
@@ -149,7 +159,8 @@ def add_ground_families(grounds: dict) -> dict:
     """
     families = {}
     for key, entry in grounds.items():
-        families.setdefault(family_signature(entry["layers"]), []).append(key)
+        extra = (repr(entry.get("trench")), entry.get("spacing_x"))
+        families.setdefault(family_signature(entry["layers"], extra), []).append(key)
     for keys in families.values():
         base = min(keys, key=lambda k: (grounds[k]["layers"][0][1] / grounds[k]["layers"][0][3], k))
         _, e_b, _, rho_b = grounds[base]["layers"][0]
@@ -194,6 +205,21 @@ def track_footprint_half_width(cfg: Mapping) -> float:
     return max(widths)
 
 
+def ground_sets(layers, size_x_m: float, edges=None) -> list:
+    """The blocks of a ground, top to bottom: ``{name, i (layer index), x0 (m), width (m),
+    held_x0, depth (m)}``. Plain: one block per layer (``layer_<k>``). With a trench
+    (``edges`` = [inner, outer] m from the track centre): layer 1 as the two blocks of
+    :func:`railvib.trenchplan.trench_blocks`."""
+    depths = [sum(l[0] for l in layers[:i]) for i in range(len(layers))]
+    sets = [dict(name=f"layer_{i + 1}", i=i, x0=0.0, width=float(size_x_m), held_x0=True, depth=depths[i])
+            for i in range(len(layers))]
+    if edges:
+        blocks = trenchplan.trench_blocks(float(size_x_m), *edges)
+        sets = [dict(name=b.name, i=0, x0=b.x0_m, width=b.width_m, held_x0=b.held_x0, depth=0.0)
+                for b in blocks] + sets[1:]
+    return sets
+
+
 def _layer_tuple(layer: Mapping) -> tuple:
     return (float(layer["thickness_m"]), float(layer["youngs_modulus_pa"]), float(layer["poisson_ratio"]),
             float(layer["density_kg_m3"]))
@@ -216,12 +242,15 @@ class Plan:
     grounds : dict
         ``{ground key: {layers: [(t, E, nu, rho)], alpha: Rayleigh alpha (1/s),
         cases: [(study, case)], betas: {(study, case): beta (s)}, base, E_ratio,
-        rho_ratio}}``. The key holds only what changes the undamped modes (layers, mesh,
-        cut-offs, scheme), so the stages up to fix_ground are shared by cases that differ
-        only in damping; each case's beta enters its file names from damp_ground on.
+        rho_ratio, sets (:func:`ground_sets`), spacing_x (m), trench ([inner, outer] m or
+        None)}}``. The key holds only what changes the undamped modes (layers, mesh,
+        cut-offs, scheme, a trench and its lateral grid), so the stages up to fix_ground
+        are shared by cases that differ only in damping; each case's beta enters its file
+        names from damp_ground on.
     layer_bases : dict
-        ``{(t, nu): {material: (E, rho), f_max: Hz}}``: one layer eigen-analysis per
-        thickness and Poisson's ratio, its band covering every layer scaled from it.
+        ``{(t, nu, width, hx, held_x0): {material: (E, rho), f_max: Hz}}``: one layer
+        eigen-analysis per thickness, Poisson's ratio and block (the full width, or a
+        layer-1 block beside a trench), its band covering every layer scaled from it.
     tracks : dict
         ``{track key: {inputs, f_max_hz, beta_s, alpha_1_s, cases}}``; a ground-only
         study maps every case to one track key.
@@ -252,12 +281,23 @@ class Plan:
         f = self.cfg["ground_mesh"]["f_max_hz"]
         return f["layer_1"] if i == 0 else f["other_layers"]
 
+    def trench_studies(self) -> set:
+        """Studies with a trench case (Sec. 8.3): every case of such a study, the
+        trench-free one too, is built on ``ground_mesh.trench_spacing_x_m`` (default the
+        in-plane spacing), so that the insertion loss compares grounds of equal grids."""
+        return {s for (s, c), cc in self.cases.items() if cc.get("trench")}
+
     def _ground_registry(self):
         gm = self.cfg["ground_mesh"]
         grounds, bases = {}, {}
+        h = float(gm["spacing_m"])
+        trench_studies = self.trench_studies()
         for (study, case), cc in self.cases.items():
             soil = cc["soil"]
             layers = [_layer_tuple(l) for l in soil["layers"]]
+            trench = cc.get("trench")
+            edges = list(trenchplan.trench_edges(trench["centre_distance_m"], trench["width_m"])) if trench else None
+            hx = float(gm.get("trench_spacing_x_m", h)) if study in trench_studies else h
             betas = {float(l.get("rayleigh_beta_s", 0.0)) for l in soil["layers"]}
             if len(betas) > 1:
                 raise PlanError(f"studies.{study}.cases.{case}: layers with different rayleigh_beta_s "
@@ -266,9 +306,14 @@ class Plan:
             spec = dict(layers=layers, mesh=[gm["size_x_m"], gm["size_y_m"], gm["spacing_m"],
                                              gm["nz_cells_per_layer"]],
                         f_max=dict(gm["f_max_hz"]), fd=[self.fd_scheme, gm.get("ground_constraint_points", "lattice")])
+            if hx != h:             # a trench study's lateral grid (the other grounds' keys unchanged)
+                spec["spacing_x"] = hx
+            if edges:
+                spec["trench"] = edges
             key = stage_key("g", spec)
             alpha = float(soil.get("rayleigh_alpha_1_s", 0.0))
-            entry = grounds.setdefault(key, dict(layers=layers, alpha=alpha, cases=[], betas={}))
+            entry = grounds.setdefault(key, dict(layers=layers, alpha=alpha, cases=[], betas={}, spacing_x=hx,
+                                                 trench=edges, sets=ground_sets(layers, gm["size_x_m"], edges)))
             if entry["alpha"] != alpha:
                 first = entry["cases"][0]
                 raise PlanError(f"studies.{study}.cases.{case}: soil rayleigh_alpha_1_s = {alpha} differs from "
@@ -277,8 +322,10 @@ class Plan:
                                 "same rayleigh_alpha_1_s")
             entry["cases"].append((study, case))
             entry["betas"][(study, case)] = betas.pop()
-            for i, (t, E, nu, rho) in enumerate(layers):
-                base = bases.setdefault((t, nu), dict(material=(E, rho), f_max=0.0))
+            for blk in entry["sets"]:
+                i = blk["i"]
+                t, E, nu, rho = layers[i]
+                base = bases.setdefault(self._base_key(entry, blk), dict(material=(E, rho), f_max=0.0))
                 e_b, rho_b = base["material"]
                 base["f_max"] = max(base["f_max"], layer_band_hz(self._layer_cut(i), E / e_b, rho / rho_b))
         return grounds, bases
@@ -363,37 +410,95 @@ class Plan:
         """Grounds scaled from their family's fixed ground (rule scale_ground), sorted."""
         return sorted(k for k, e in self.grounds.items() if e["base"] != k)
 
-    def base_layer_spec(self, key: str, i: int) -> naming.LayerSpec:
-        """The eigen-analysis that layer ``i`` (0 = top) of ground ``key`` is scaled from;
-        its band rounded up to 0.01 Hz for a stable file name."""
+    @staticmethod
+    def _base_key(entry: dict, blk: dict) -> tuple:
+        """Key of the base eigen-analysis of a block of a ground: (t, nu, width, hx, held_x0)."""
+        t, _, nu, _ = entry["layers"][blk["i"]]
+        return (t, nu, blk["width"], entry["spacing_x"], blk["held_x0"])
+
+    def trench_problem(self, key: str) -> str | None:
+        """Why the trench ground ``key`` cannot be built on this config (None when it can,
+        or for a plain ground): its blocks need the sbp4 layers held and coupled at every
+        point, their edges on the lateral grid and at least 8 cells each
+        (:func:`railvib.trenchplan.check_block_grid`)."""
+        entry = self.ground_entry(key)
+        if not entry["trench"]:
+            return None
         gm = self.cfg["ground_mesh"]
-        t, _, nu, _ = self.ground_entry(key)["layers"][i]
-        base = self.layer_bases[(t, nu)]
+        study, case = entry["cases"][0]
+        where = f"the trench ground of studies.{study}.cases.{case} (Sec. 8.3)"
+        if self.fd_scheme != "sbp4" or not self.held:
+            return (f"{where} needs ground_mesh.fd_scheme = sbp4 and ground_constraint_points = all (got "
+                    f"{self.fd_scheme}, {gm.get('ground_constraint_points', 'lattice')}): its blocks are coupled "
+                    "to layer 2 at every point of their bottom faces")
+        lx, hx = float(gm["size_x_m"]), entry["spacing_x"]
+        try:
+            trenchplan.check_block_grid(trenchplan.trench_blocks(lx, *entry["trench"]), hx)
+        except ValueError as err:
+            return f"{where}: {err} (ground_mesh.trench_spacing_x_m = {hx})"
+        if abs(lx / hx - round(lx / hx)) * hx > 1e-9:
+            return f"{where}: ground_mesh.size_x_m = {lx} is not a multiple of the lateral spacing {hx} m"
+        return None
+
+    def base_layer_spec(self, key: str, i: int) -> naming.LayerSpec:
+        """The eigen-analysis that block ``i`` (0 = top; a layer, or a layer-1 block beside
+        a trench) of ground ``key`` is scaled from; its band rounded up to 0.01 Hz for a
+        stable file name. PlanError for a trench ground the config cannot build."""
+        gm = self.cfg["ground_mesh"]
+        why = self.trench_problem(key)
+        if why is not None:
+            raise PlanError(why)
+        entry = self.ground_entry(key)
+        blk = entry["sets"][i]
+        t, _, nu, _ = entry["layers"][blk["i"]]
+        base = self.layer_bases[self._base_key(entry, blk)]
         e_b, rho_b = base["material"]
         f_b = math.ceil(base["f_max"] * 100) / 100
         enrich = gm.get("constraint_spacing_m") if gm.get("enrichment", True) else None
         if enrich is not None and self.constraint_spacing_m is None:
             enrich = 0.0            # every point of the constrained faces (naming.LayerSpec)
         nz = gm["nz_cells_per_layer"]
-        return naming.LayerSpec((gm["size_x_m"], gm["size_y_m"], t), (gm["spacing_m"], gm["spacing_m"], t / nz),
-                                e_b, nu, rho_b, f_b, enrich, self.fd_scheme, self.held)
+        return naming.LayerSpec((blk["width"], gm["size_y_m"], t), (entry["spacing_x"], gm["spacing_m"], t / nz),
+                                e_b, nu, rho_b, f_b, enrich, self.fd_scheme, self.held, blk["held_x0"])
 
     def base_layer_id(self, key: str, i: int) -> str:
         return naming.layer_id(self.base_layer_spec(key, i))
 
     def scale_layer_params(self, key: str, i: int) -> dict:
-        """What rule scale_layer does to layer ``i`` of ground ``key``: its E and rho over
-        the base analysis', its depth (m), its name and its cut-off (Hz; None with
-        enrichment: every Ritz pair is kept, the band is cut only after fixing)."""
-        layers = self.ground_entry(key)["layers"]
-        _, E, _, rho = layers[i]
+        """What rule scale_layer does to block ``i`` of ground ``key``: its E and rho over
+        the base analysis', its depth (m), its name, its cut-off (Hz; None with
+        enrichment: every Ritz pair is kept, the band is cut only after fixing) and, for
+        the outer block beside a trench, its x position ``x0_m`` (m)."""
+        entry = self.ground_entry(key)
+        blk = entry["sets"][i]
+        _, E, _, rho = entry["layers"][blk["i"]]
         base = self.base_layer_spec(key, i)
-        f_cut = None if base.constraint_spacing_m is not None else self._layer_cut(i)
-        return dict(E_ratio=E / base.youngs_modulus_pa, rho_ratio=rho / base.density_kg_m3,
-                    depth_m=sum(l[0] for l in layers[:i]), name=f"layer_{i + 1}", f_max_hz=f_cut)
+        f_cut = None if base.constraint_spacing_m is not None else self._layer_cut(blk["i"])
+        out = dict(E_ratio=E / base.youngs_modulus_pa, rho_ratio=rho / base.density_kg_m3,
+                   depth_m=blk["depth"], name=blk["name"], f_max_hz=f_cut)
+        if blk["x0"]:
+            out["x0_m"] = blk["x0"]
+        return out
 
     def ground_layer_files(self, key: str) -> list:
-        return [f"results/ground/{key}/layer{i + 1}.h5" for i in range(len(self.ground_entry(key)["layers"]))]
+        return [f"results/ground/{key}/layer{i + 1}.h5" for i in range(len(self.ground_entry(key)["sets"]))]
+
+    def ground_interfaces(self, key: str) -> list | None:
+        """The coupled face pairs of a trench ground (:func:`railvib.trenchplan.ground_interfaces`);
+        None for a plain layered ground (couple_ground couples consecutive layers)."""
+        entry = self.ground_entry(key)
+        if not entry["trench"]:
+            return None
+        why = self.trench_problem(key)
+        if why is not None:
+            raise PlanError(why)
+        return [list(p) for p in trenchplan.ground_interfaces([b["name"] for b in entry["sets"]])]
+
+    def ground_spacing(self, key: str):
+        """In-plane spacing (m) of a ground: one float, or [hx, hy] on a trench study's grid."""
+        h = self.cfg["ground_mesh"]["spacing_m"]
+        hx = self.ground_entry(key)["spacing_x"]
+        return h if hx == h else [hx, h]
 
     def fix_ground_input(self, key: str) -> list:
         """The held layers' coupled ground (fixing adds no rows), else the layers themselves
@@ -409,8 +514,13 @@ class Plan:
         return f"results/ground/{self.ground_entry(key)['base']}/fixed.h5"
 
     def ground_materials(self, key: str) -> list:
-        return [dict(name=f"layer_{i + 1}", thickness_m=t, youngs_modulus_pa=E, poisson_ratio=nu, density_kg_m3=rho)
-                for i, (t, E, nu, rho) in enumerate(self.ground_entry(key)["layers"])]
+        """The layers of a ground for its dampers, each named after the block whose far
+        side x = L_x it damps (a trench ground's layer 1: the outer block)."""
+        entry = self.ground_entry(key)
+        lx = float(self.cfg["ground_mesh"]["size_x_m"])
+        names = [b["name"] for b in entry["sets"] if b["x0"] + b["width"] >= lx - 1e-9]
+        return [dict(name=n, thickness_m=t, youngs_modulus_pa=E, poisson_ratio=nu, density_kg_m3=rho)
+                for n, (t, E, nu, rho) in zip(names, entry["layers"])]
 
     def ground_beta(self, study: str, case: str) -> str:
         """The case's own Rayleigh beta (s) as it appears in its ground file names."""
@@ -434,12 +544,9 @@ class Plan:
         return sorted(f"{s}/{c}" for (s, c), r in self.run_of_case.items() if r == key)
 
     def refusal(self, study: str, case: str) -> str | None:
-        """Why the chain cannot build a case yet, or None."""
-        if self.cases[(study, case)].get("trench"):
-            return (f"studies.{study}.cases.{case}: a trench needs the trench ground of Sec. 8.3 (layer 1 "
-                    "split around the trench), which the ground chain does not build yet; the response would "
-                    "silently ignore the trench")
-        return None
+        """Why the chain cannot build a case on this config, or None (a trench case:
+        :meth:`trench_problem`)."""
+        return self.trench_problem(self.ground_of(study, case))
 
     def run_indicator_file(self, study: str, case: str) -> str:
         """The indicator table of a case's train run; PlanError if the case is refused."""

@@ -54,34 +54,65 @@ holds exactly (the Dirichlet conditions of the energy form) and no constraint ro
 are needed for them later; the other faces stay free."""
 
 
-def held_dofs(grid: fdgrid.Grid) -> np.ndarray:
-    """Mask (ndof,) of the grid DOFs held by :data:`HELD_FACES` (``"sbp4"`` grids only:
-    the W-AFDA grid has no tangential DOFs on the faces)."""
+HELD_ENDS = {"face_y0": (0, 1, 2), "face_y1": (0, 1, 2)}
+"""The held faces of a block that does not touch the symmetry plane (the outer layer-1
+block beside a trench, Sec. 8.3, :mod:`railvib.trench`): the fixed ends only."""
+
+
+def held_faces(held) -> dict:
+    """The face -> held components map of a ``held`` argument: False/None: none; True:
+    :data:`HELD_FACES`; a mapping: itself (face names of :data:`FACE_NAMES`, components
+    0, 1, 2)."""
+    if held is None or held is False:
+        return {}
+    if held is True:
+        return dict(HELD_FACES)
+    faces = {str(k): tuple(int(c) for c in v) for k, v in dict(held).items()}
+    bad = sorted(set(faces) - set(FACE_NAMES))
+    if bad or any(not set(c) <= {0, 1, 2} for c in faces.values()):
+        raise ValueError(f"held faces {faces} unknown; allowed: faces of {list(FACE_NAMES)}, components 0, 1, 2")
+    return faces
+
+
+def held_dofs(grid: fdgrid.Grid, held=True) -> np.ndarray:
+    """Mask (ndof,) of the grid DOFs held by ``held`` (default :data:`HELD_FACES`; see
+    :func:`held_faces`) (``"sbp4"`` grids only: the W-AFDA grid has no tangential DOFs
+    on the faces)."""
     if grid.scheme != "sbp4":
         raise ValueError(f"held faces need the 'sbp4' scheme (every face DOF a grid DOF); got {grid.scheme!r}")
     xyz, comp = grid.coords()
     size = np.asarray(grid.size)
     tol = 1e-9 * max(size)
     mask = np.zeros(grid.ndof, bool)
-    for name, comps in HELD_FACES.items():
+    for name, comps in held_faces(held).items():
         a, side = divmod(FACE_NAMES.index(name), 2)
         on = np.abs(xyz[:, a] - side * size[a]) < tol
         mask |= on & np.isin(comp, comps)
     return mask
 
 
-def layer_classes(grid: fdgrid.Grid, held: bool = False, symmetry: bool = True) -> list:
-    """Symmetry-class bases of a layer block, free or with :data:`HELD_FACES` held.
+def _mirror_axes(faces: dict) -> tuple:
+    """The axes whose mirror keeps the held faces ``faces``: both faces of the axis held
+    with the same components, or neither."""
+    return tuple(a for a in range(3)
+                 if faces.get(FACE_NAMES[2 * a], ()) == faces.get(FACE_NAMES[2 * a + 1], ()))
+
+
+def layer_classes(grid: fdgrid.Grid, held=False, symmetry: bool = True) -> list:
+    """Symmetry-class bases of a layer block, free or with faces held (``held`` as in
+    :func:`held_faces`).
 
     Free: the 8 mirror classes of :func:`railvib.fdgrid.symmetry_classes`. Held: the
-    symmetry plane x = 0 breaks the x mirror, so the 4 classes of the y and z mirrors
-    (both ends are held, so the y mirror stays), each without the columns on held
-    DOFs (a mirror orbit is held or free as a whole). Returns ``[(parities, Q)]``.
+    mirrors that keep the held faces (:data:`HELD_FACES`: the symmetry plane x = 0
+    breaks the x mirror, so the 4 classes of the y and z mirrors; :data:`HELD_ENDS`:
+    all 8), each without the columns on held DOFs (a mirror orbit is held or free as
+    a whole). Returns ``[(parities, Q)]``.
     """
-    if not held:
+    faces = held_faces(held)
+    if not faces:
         return fdgrid.symmetry_classes(grid) if symmetry else [((), sp.identity(grid.ndof, format="csc"))]
-    mask = held_dofs(grid)
-    classes = (fdgrid.symmetry_classes(grid, axes=(1, 2)) if symmetry
+    mask = held_dofs(grid, faces)
+    classes = (fdgrid.symmetry_classes(grid, axes=_mirror_axes(faces)) if symmetry
                else [((), sp.identity(grid.ndof, format="csc"))])
     out = []
     for parity, q in classes:
@@ -114,7 +145,7 @@ def _axis_ops(mats: dict, grid: fdgrid.Grid, comp: int) -> list:
     return out
 
 
-def _sbp_face_operator(grid: fdgrid.Grid, held: bool = False):
+def _sbp_face_operator(grid: fdgrid.Grid, held=False):
     """Kept face DOFs of an ``"sbp4"`` grid: every DOF on a face, each once.
 
     All three components have grid points on every face (the centre grids carry the
@@ -128,8 +159,8 @@ def _sbp_face_operator(grid: fdgrid.Grid, held: bool = False):
     on = np.column_stack([np.abs(xyz[:, a] - side * size[a]) < 1e-9 * max(size)
                           for a in range(3) for side in (0, 1)])
     keep_mask = on.any(axis=1)
-    if held:
-        keep_mask &= ~held_dofs(grid)
+    if held_faces(held):
+        keep_mask &= ~held_dofs(grid, held)
     kept = np.flatnonzero(keep_mask)
     e = sp.csr_matrix((np.ones(kept.size), (np.arange(kept.size), kept)), shape=(kept.size, grid.ndof))
     face = np.argmax(on[kept], axis=1)
@@ -152,9 +183,9 @@ def face_groups(grid: fdgrid.Grid, coords: np.ndarray, face: np.ndarray) -> dict
     return out
 
 
-def face_operator(grid: fdgrid.Grid, held: bool = False):
-    """The linear map from all DOFs to the kept face DOFs (without the held DOFs of
-    :data:`HELD_FACES` when ``held``; ``"sbp4"`` only).
+def face_operator(grid: fdgrid.Grid, held=False):
+    """The linear map from all DOFs to the kept face DOFs (without the held DOFs when
+    ``held``, as in :func:`held_faces`; ``"sbp4"`` only).
 
     Returns
     -------
@@ -166,8 +197,8 @@ def face_operator(grid: fdgrid.Grid, held: bool = False):
     """
     if grid.scheme == "sbp4":
         return _sbp_face_operator(grid, held)
-    if held:
-        held_dofs(grid)         # raises: W-AFDA cannot hold its faces' tangential DOFs
+    if held_faces(held):
+        held_dofs(grid, held)   # raises: W-AFDA cannot hold its faces' tangential DOFs
     off = grid.offsets()
     ndof = grid.ndof
     blocks, coords, comps, virt, faces = [], [], [], [], []
@@ -221,7 +252,7 @@ def _kron_other(ops: dict, grid: fdgrid.Grid, field: int, target: int) -> sp.csr
 
 
 def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None, symmetry: bool = True,
-                progress=None, scheme: str = "w-afda", held: bool = False) -> ModalSet:
+                progress=None, scheme: str = "w-afda", held=False) -> ModalSet:
     """Modes of a homogeneous block by 4th-order staggered finite differences: free-free,
     or with the ground's fixed ends and symmetry plane held (``held``). For ``"sbp4"``
     the set is symmetric (``left_shapes`` None: the left shapes are the right ones).
@@ -257,9 +288,10 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         ``"w-afda"`` (the thesis' scheme) or ``"sbp4"`` (symmetric energy form,
         :mod:`railvib.fdgrid`); for ``"sbp4"`` the left shapes equal the right ones and
         every face DOF is a grid DOF.
-    held : bool
-        Hold the faces of :data:`HELD_FACES` at every point (``"sbp4"`` only): those
-        DOFs leave the problem (and the kept DOFs), the block has no rigid modes.
+    held : bool or mapping
+        Hold the faces of :data:`HELD_FACES` (True) or of a face -> components map
+        (:func:`held_faces`) at every point (``"sbp4"`` only): those DOFs leave the
+        problem (and the kept DOFs), the block has no rigid modes.
 
     Returns
     -------
@@ -283,7 +315,7 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     lam_max = (2 * math.pi * f_max) ** 2
     classes = layer_classes(grid, held, symmetry)
     say(f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs"
-        + (f" ({int(held_dofs(grid).sum())} held)" if held else "")
+        + (f" ({int(held_dofs(grid, held).sum())} held)" if held_faces(held) else "")
         + f", {len(classes)} symmetry classes, modes to {f_max} Hz")
     lams, phis, psis, class_info = [], [], [], []
     max_imag, biorth = 0.0, 0.0
@@ -322,8 +354,8 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         asymmetry=fdgrid.asymmetry(k, m), max_rel_imag=max_imag, biorth_error=biorth,
         min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
         total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=class_info,
-        held_faces={k: list(v) for k, v in HELD_FACES.items()} if held else {},
-        held_dofs=int(held_dofs(grid).sum()) if held else 0,
+        held_faces={k: list(v) for k, v in held_faces(held).items()},
+        held_dofs=int(held_dofs(grid, held).sum()) if held_faces(held) else 0,
         seconds=round(time.perf_counter() - t_start, 3))
     mass_kept = _kept_mass(e_op, m, virtual)
     groups = face_groups(grid, kept_xyz, face)
@@ -331,7 +363,7 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     provenance = dict(stage="layer_eigen", scheme=SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
                       size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
                       youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry), held=bool(held))
+                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry), held=bool(held_faces(held)))
     say(f"done: {lam.size} modes ({int(rigid.sum())} rigid), asymmetry {health['asymmetry']:.3f}, "
         f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
     return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
@@ -405,7 +437,7 @@ def class_band(q, k, m, lam_max, solver: dict | None = None, progress=None):
     return kc, mc, band, band.left / mc[:, None]
 
 
-def grid_band(grid: fdgrid.Grid, k, m, lam_max: float, solver: dict | None = None, held: bool = False):
+def grid_band(grid: fdgrid.Grid, k, m, lam_max: float, solver: dict | None = None, held=False):
     """Right and left band vectors of a block on ALL its grid DOFs, class by class.
 
     For checks on small blocks (interior DOFs included): ``phi`` (ndof, k) and ``psi``

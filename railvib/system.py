@@ -204,13 +204,20 @@ class ModalIRF:
 
 
 def modal_irf(coupled, *, rail_group: str = "track:rail", receiver_group: str = "ground:receivers",
-              receiver_xy_m=None, rail_residual=None) -> ModalIRF:
+              embankment_group: str = "track:receivers", receiver_xy_m=None, rail_residual=None) -> ModalIRF:
     """The rail and receiver rows of the coupled damped modes (Sec. 5.5).
 
     The rail DOFs at the clamped ends (zero rows) are kept, so that a wheel leaving the
     model sees the rail displacement go continuously to zero. Jordan (rigid) modes are
     not allowed: the coupled track-ground system is fixed. ``rail_residual`` (m/N), in
     the order of ``rail_group``, is reordered with the rail nodes.
+
+    Receivers on an embankment (Table 7-12, Sec. 7.3.6): the track's group
+    ``embankment_group`` holds (x, y, z) DOFs of the embankment surface node nearest to
+    each receiver that lies on it (:func:`railvib.track.assemble`); each replaces the
+    ground receiver nearest in plan (the ground surface under the embankment), so the
+    response is read on the embankment's top or slope, not on the ground below. The
+    health lists them (``receivers_on_embankment``: index, x, z of the node used, m).
     """
     if coupled.n_jordan:
         raise ValueError(f"the coupled system has {coupled.n_jordan} Jordan (rigid or critically damped) modes; "
@@ -228,12 +235,26 @@ def modal_irf(coupled, *, rail_group: str = "track:rail", receiver_group: str = 
     recv = coupled.group(receiver_group).reshape(-1, 3)
     if not np.array_equal(coupled.component[recv], np.tile([0, 1, 2], (recv.shape[0], 1))):
         raise ValueError(f"group {receiver_group!r} must hold (x, y, z) DOFs per receiver")
+    on_embankment = []
+    if embankment_group in coupled.groups and coupled.group(embankment_group).size:
+        emb = coupled.group(embankment_group).reshape(-1, 3)
+        if not np.array_equal(coupled.component[emb], np.tile([0, 1, 2], (emb.shape[0], 1))):
+            raise ValueError(f"group {embankment_group!r} must hold (x, y, z) DOFs per receiver")
+        recv = recv.copy()
+        for dofs in emb:
+            d = np.linalg.norm(coupled.coords[recv[:, 2], :2] - coupled.coords[dofs[2], :2], axis=1)
+            i = int(np.argmin(d))
+            if any(i == j for j, _, _ in on_embankment):
+                raise ValueError(f"two embankment receivers replace ground receiver {i}")
+            recv[i] = dofs
+            on_embankment.append((i, float(coupled.coords[dofs[2], 0]), float(coupled.coords[dofs[2], 2])))
     xy = coupled.coords[recv[:, 2], :2] if receiver_xy_m is None else np.asarray(receiver_xy_m, float)
     attrs = {"health": {"n_modes": int(coupled.n_modes), "n_rail_nodes": int(rail.size),
                         "n_receivers": int(recv.shape[0]),
                         "max_natural_freq_hz": float(np.abs(coupled.eigenvalues).max() / (2 * np.pi))
                         if coupled.n_modes else 0.0,
                         "rail_residual": rail_residual is not None,
+                        "receivers_on_embankment": [dict(index=i, x_m=x, z_m=z) for i, x, z in on_embankment],
                         "min_damping_ratio": float((-coupled.eigenvalues.real / np.abs(coupled.eigenvalues)).min())
                         if coupled.n_modes else 0.0}}
     return ModalIRF(eigenvalues=coupled.eigenvalues.copy(), rail_u=coupled.shapes[rail].copy(),

@@ -3,8 +3,8 @@
 Checks the rules the plan applies (content keys, the layer band of material scaling,
 the unevenness clamp, the run-in, ground families) on small hand-made inputs, then the
 plan of the default and thesis configs: which cases share which stage files, that every
-base layer analysis covers the band of every layer scaled from it, and that a trench
-case is refused with the reason.
+base layer analysis covers the band of every layer scaled from it, and that the trench
+grounds are planned (refused with the reason on the thesis preset).
 """
 import copy
 import json
@@ -135,10 +135,11 @@ def test_what_the_cases_share(plan):
         cases = plan.study_cases_of(study)
         assert len({plan.track_of(study, c) for c in cases}) == len(cases), study
         assert {plan.ground_of(study, c) for c in cases} == {plan.ground_of("reference", "reference")}, study
-    # every study's reference case is the reference's run
+    # every study's reference case is the reference's run, but the trench study's: its
+    # trench-free case is on the trench grid (test_the_trench_grounds_are_planned_...)
     ref = plan.run_of_case[("reference", "reference")]
     for study, sdef in plan.cfg["studies"].items():
-        if sdef.get("reference_case"):
+        if sdef.get("reference_case") and study != "trench":
             assert plan.run_of_case[(study, sdef["reference_case"])] == ref, study
 
 
@@ -148,23 +149,42 @@ def test_every_base_layer_covers_the_layers_scaled_from_it(plan, plan_thesis, wh
     f = p.cfg["ground_mesh"]["f_max_hz"]
     checked = 0
     for key, entry in p.grounds.items():
-        for i in range(len(entry["layers"])):
+        if p.trench_problem(key):
+            continue                # the thesis preset cannot build the trench grounds
+        for i, blk in enumerate(entry["sets"]):      # the layers, or a trench ground's blocks
             base = p.base_layer_spec(key, i)
             s = p.scale_layer_params(key, i)
             reach = base.f_max_hz * math.sqrt(s["E_ratio"] / s["rho_ratio"])
-            assert reach >= (f["layer_1"] if i == 0 else f["other_layers"]) - 1e-9, (key, i)
-            assert s["depth_m"] == pytest.approx(sum(t for t, *_ in entry["layers"][:i]))
+            assert reach >= (f["layer_1"] if blk["i"] == 0 else f["other_layers"]) - 1e-9, (key, i)
+            assert s["depth_m"] == pytest.approx(sum(t for t, *_ in entry["layers"][:blk["i"]]))
+            assert base.size_m[0] == blk["width"] and s.get("x0_m", 0.0) == blk["x0"]
             checked += 1
-    assert checked >= 3 * len(p.grounds)
+    assert checked >= 3 * (len(p.grounds) - sum(bool(p.trench_problem(k)) for k in p.grounds))
 
 
-def test_a_trench_case_is_refused_with_the_reason(plan):
-    with pytest.raises(PlanError, match=r"studies\.trench\.cases\.width_1_0_m: a trench needs the trench ground "
-                                        r"of Sec\. 8\.3"):
-        plan.run_indicator_file("trench", "width_1_0_m")
-    assert plan.run_indicator_file("trench", "none").endswith("_indicators.csv")
-    assert "width_1_0_m" in plan.study_refusal("trench")
-    assert plan.study_refusal("youngs_modulus") is None and plan.study_refusal("mesh_size") is None
+def test_the_trench_grounds_are_planned_and_refused_where_they_cannot_be_built(plan, plan_thesis):
+    """Sec. 8.3 on the default config: each trench case has a ground of its own whose
+    layer 1 is two blocks (10 + 14 m and 9.5 + 13.5 m, the outer ones not held on x = 0),
+    every case of the trench study on the 0.5 m lateral grid (the trench-free one too,
+    so its ground is not the reference study's); the thesis preset (W-AFDA lattice
+    layers) refuses them with the reason."""
+    g = {c: plan.ground_of("trench", c) for c in ("none", "width_1_0_m", "width_2_0_m")}
+    assert len(set(g.values())) == 3 and g["none"] != plan.ground_of("reference", "reference")
+    for case, widths in (("width_1_0_m", [10.0, 14.0]), ("width_2_0_m", [9.5, 13.5])):
+        sets = plan.grounds[g[case]]["sets"]
+        assert [b["width"] for b in sets[:2]] == widths and [b["held_x0"] for b in sets[:2]] == [True, False]
+        assert [b["name"] for b in sets[2:]] == ["layer_2", "layer_3"]
+        assert plan.base_layer_id(g[case], 1).endswith("_heldy")
+        assert plan.ground_interfaces(g[case])[0] == ["layer_1_inner", "face_z1", "layer_2", "face_z0"]
+        assert plan.ground_materials(g[case])[0]["name"] == "layer_1_outer"     # its far side is damped
+        assert plan.run_indicator_file("trench", case).endswith("_indicators.csv")
+    assert all(plan.grounds[k]["spacing_x"] == 0.5 for k in g.values())
+    assert plan.ground_spacing(g["none"]) == [0.5, 1.0] and plan.ground_interfaces(g["none"]) is None
+    assert plan.study_refusal("trench") is None and plan.study_refusal("youngs_modulus") is None
+    with pytest.raises(PlanError, match=r"studies\.trench\.cases\.width_1_0_m \(Sec\. 8\.3\) needs "
+                                        r"ground_mesh\.fd_scheme = sbp4"):
+        plan_thesis.run_indicator_file("trench", "width_1_0_m")
+    assert "sbp4" in plan_thesis.study_refusal("trench")
 
 
 def test_unknown_names_are_refused_with_the_known_ones(plan):

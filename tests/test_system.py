@@ -82,6 +82,33 @@ def test_modal_irf_matches_impulse_response(tmp_path):
     assert np.array_equal(back.rail_u, irf.rail_u)
 
 
+def test_embankment_receivers_replace_the_ground_points_below_them():
+    """Issue 21 item 4: receivers on the embankment (the track's group "track:receivers",
+    its surface nodes nearest to the receivers at x <= half its bottom width) are read
+    there, not on the ground surface below: each replaces the ground receiver nearest in
+    plan; the others stay on the ground; the health says which and at what height."""
+    n = 15
+    coords = np.zeros((n, 3))
+    coords[:9, 0] = np.repeat([5.0, 7.0, 9.0], 3)                 # ground receivers at z = 0
+    coords[9:15, 0] = np.repeat([5.1, 6.9], 3)                   # embankment slope nodes above them
+    coords[9:15, 2] = np.repeat([-2.1, -1.0], 3)
+    coords[:, 1] = 10.0
+    comp = np.tile([0, 1, 2], 5)
+    ms = ModalSet(freq_hz=[3.0, 5.0], shapes=np.arange(2 * n, dtype=float).reshape(n, 2) + 1, coords=coords,
+                  component=comp, groups={"track:rail": np.array([2]), "ground:receivers": np.arange(9),
+                                          "track:receivers": np.arange(9, 15)})
+    dms = modal.damp(ms, 1e-3)
+    irf = modal_irf(dms)
+    np.testing.assert_array_equal(irf.receiver_u[0], dms.shapes[9:12])
+    np.testing.assert_array_equal(irf.receiver_u[1], dms.shapes[12:15])
+    np.testing.assert_array_equal(irf.receiver_u[2], dms.shapes[6:9])
+    np.testing.assert_allclose(irf.receiver_xy_m[:, 0], [5.1, 6.9, 9.0])
+    assert irf.attrs["health"]["receivers_on_embankment"] == [dict(index=0, x_m=5.1, z_m=-2.1),
+                                                             dict(index=1, x_m=6.9, z_m=-1.0)]
+    plain = modal_irf(dms, embankment_group="none")        # the at-grade track has no such group
+    np.testing.assert_array_equal(plain.receiver_u[0], dms.shapes[0:3])
+
+
 def test_no_ground_point_under_the_track_is_refused():
     track, ground = _track_and_ground()
     far = ground.replace(groups={"track_interface": np.flatnonzero(ground.coords[:, 0] > 10.0)})

@@ -156,6 +156,16 @@ def ground_materials(wc):
     return PLAN.ground_materials(wc.ground)
 
 
+def ground_interfaces(wc):
+    """A trench ground's coupled face pairs (Sec. 8.3); None for plain layers."""
+    return PLAN.ground_interfaces(wc.ground)
+
+
+def ground_spacing(wc):
+    """A ground's in-plane spacing (m): one float, or [hx, hy] on a trench study's grid."""
+    return PLAN.ground_spacing(wc.ground)
+
+
 def ground_file(study, case):
     return PLAN.ground_file(study, case)
 

@@ -27,7 +27,8 @@ rule scale_layer:
 
 
 rule couple_ground:
-    """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces, free ground modes
+    """Sec. 3.7, Figure 5-9: the layers coupled at their interfaces (a trench ground,
+    Sec. 8.3: the two layer-1 blocks on layer 2, the trench faces free), free ground modes
     to ground_mesh.f_max_hz.ground_coupling (a result of its own: fix_ground imposes the
     coupling and fixing rows together on the layers, which equals fixing this set had
     it kept every mode). Kept on the surface, far side and bottom (ground.chain_dofs),
@@ -43,6 +44,7 @@ rule couple_ground:
         expect=expected_inputs,
         f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
         constraint_spacing_m=ground_constraint_spacing(),
+        interfaces=ground_interfaces,
         code=STAGE_CODE["couple_ground"],
     threads: stage_threads("couple_ground")
     resources:
@@ -147,7 +149,7 @@ rule boundary_damp_ground:
         layers=ground_materials,
         size_x_m=config["ground_mesh"]["size_x_m"],
         size_y_m=config["ground_mesh"]["size_y_m"],
-        spacing_m=config["ground_mesh"]["spacing_m"],
+        spacing_m=ground_spacing,
         nz_cells=config["ground_mesh"]["nz_cells_per_layer"],
         receivers_xy_m=receiver_points(),
         track_half_width_m=track_footprint_half_width(),

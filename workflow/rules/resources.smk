@@ -21,12 +21,15 @@ def _ground_key(wc):
 
 def _ground_sizes(key):
     gm = config["ground_mesh"]
-    layers = ground_entry(key)["layers"]
-    mesh = dict(size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"], spacing_m=gm["spacing_m"],
+    entry = ground_entry(key)
+    layers = entry["layers"]
+    # a trench study's ground: its finer lateral spacing for both plan directions (an
+    # upper bound of the chain DOFs) and one spec per block (the layer-1 blocks too)
+    mesh = dict(size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"], spacing_m=min(gm["spacing_m"], entry["spacing_x"]),
                 nz_cells_per_layer=gm["nz_cells_per_layer"], fd_scheme=fd_scheme(),
                 f_fix_hz=gm["f_max_hz"]["ground_fixing"], f_couple_hz=gm["f_max_hz"]["ground_coupling"],
                 materials=layers)
-    specs = [_layer_spec(base_layer_id(key, i)) for i in range(len(layers))]
+    specs = [_layer_spec(base_layer_id(key, i)) for i in range(len(entry["sets"]))]
     return specs, mesh, rvres.ground_sizes(specs, mesh, ground_held())
 
 

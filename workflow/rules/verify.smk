@@ -32,8 +32,11 @@ def section_scale_layer(wc):
 
 
 def section_couple_ground(wc):
-    return dict(f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
-                constraint_spacing_m=ground_constraint_spacing())
+    out = dict(f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
+               constraint_spacing_m=ground_constraint_spacing())
+    if ground_interfaces(wc) is not None:    # a trench ground's face pairs (Sec. 8.3)
+        out["interfaces"] = ground_interfaces(wc)
+    return out
 
 
 def section_fix_ground(wc):
@@ -53,7 +56,7 @@ def section_damp_ground(wc):
 def section_boundary_damp_ground(wc):
     gm = config["ground_mesh"]
     return dict(layers=ground_materials(wc), size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"],
-                spacing_m=gm["spacing_m"], nz_cells=gm["nz_cells_per_layer"], receivers_xy_m=receiver_points(),
+                spacing_m=ground_spacing(wc), nz_cells=gm["nz_cells_per_layer"], receivers_xy_m=receiver_points(),
                 track_half_width_m=track_footprint_half_width(), scheme=fd_scheme())
 
 

@@ -363,6 +363,7 @@ properties:
       size_x_m: {type: number, exclusiveMinimum: 0, description: "lateral extent from the symmetry plane in m (thesis 25)"}
       size_y_m: {type: number, exclusiveMinimum: 0, description: "extent along the track in m (thesis 50.05)"}
       spacing_m: {type: number, exclusiveMinimum: 0, description: "in-plane node spacing in m (thesis 0.65)"}
+      trench_spacing_x_m: {type: number, exclusiveMinimum: 0, description: "lateral (x) node spacing in m of every ground of a study with a trench case (Sec. 8.3): the trench's edges must be nodes of it and each layer-1 block at least 8 cells wide; absent = spacing_m"}
       nz_cells_per_layer: {$ref: "#/$defs/cell_count"}
       enrichment: {type: boolean, description: "enrich the layer modes with residual-flexibility vectors at the constraint lattice (railvib.enrich); the coupled ground then keeps every mode until fixing"}
       constraint_spacing_m: {type: [number, "null"], exclusiveMinimum: 0, description: "spacing in m of the reduced set of constraint points for coupling and fixing (Sec. 3.10) and of the track-ground coupling; null = every face point"}

@@ -12,7 +12,7 @@ spec = sm.params.spec
 solver = dict(sm.params.solver, workers=sm.threads)  # symmetry classes in parallel
 args = (spec["size_m"], spec["spacing_m"], spec["youngs_modulus_pa"], spec["poisson_ratio"],
         spec["density_kg_m3"], spec["f_max_hz"])
-scheme, held = spec["fd_scheme"], spec["held"]
+scheme, held = spec["fd_scheme"], LayerSpec(**spec).held_faces   # face -> held components ({}: free)
 if spec["constraint_spacing_m"] is None:
     modes = layer_modes(*args, solver=solver, progress=log.info, scheme=scheme, held=held)
 elif spec["constraint_spacing_m"] == 0:  # residual flexibility at every point of the constrained faces
