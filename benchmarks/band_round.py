@@ -1,7 +1,7 @@
 """Benchmark: one round of concurrent band-solver slices at thesis size.
 
-The round of :func:`railvib.eigen._solve_round` that the fixing's band solver
-(:func:`railvib.modal._bordered_band`) runs: ``P`` slices of ``k`` eigenvalues each,
+The round of :func:`railvib.eigen.solve_round` that the fixing's band solver
+(:func:`railvib.bandsolve.bordered_band`) runs: ``P`` slices of ``k`` eigenvalues each,
 right and left Krylov runs, their bordered solves batched. The problem is the
 synthetic one of ``fix_band_thesis.py`` (one mirror class of the thesis fixing:
 23,500 modes, 1,570 rows); the shifts are spaced ``STEP`` input modes apart from the
@@ -28,16 +28,16 @@ import time
 import numpy as np
 
 from fix_band_thesis import synthetic_problem
-from railvib import eigen, modal
+from railvib import bandsolve, eigen
 
 
 def main() -> None:
     n, r, n_slices, k, step = (int(a) for a in sys.argv[1:6])
     krylov = sys.argv[6] if len(sys.argv) > 6 else "arpack"
     omega2, R_r, R_l, _ = synthetic_problem(n, r, 89.0, 0.05, 1)
-    R_r = np.linalg.qr(R_r.T)[0].T.copy()          # orthonormal rows, as modal._row_basis gives
+    R_r = np.linalg.qr(R_r.T)[0].T.copy()          # orthonormal rows, as constraint.row_basis gives
     R_l = np.linalg.qr(R_l.T)[0].T.copy()
-    factor = modal._bordered_factor(omega2, R_r, R_l)
+    factor = bandsolve.BorderedFactor(omega2, R_r, R_l)
     w2 = np.sort(omega2)
     plans = [(w2[int(n * 0.3) + step * i], k) for i in range(n_slices)]
     inner = [0.0]
@@ -55,7 +55,7 @@ def main() -> None:
 
     factor.many = timed_many
     t0, c0 = time.perf_counter(), os.times()
-    _, fig = eigen._solve_round(factor, n, plans, symmetric=False, krylov=krylov, tol=1e-11)
+    _, fig = eigen.solve_round(factor, n, plans, symmetric=False, krylov=krylov, tol=1e-11)
     c1, t1 = os.times(), time.perf_counter()
     cpu = (c1.user - c0.user) + (c1.system - c0.system)
     print(f"n={n} r={r} P={n_slices} k={k} {krylov}: wall {t1 - t0:.1f} s, cpu {cpu:.1f} s "

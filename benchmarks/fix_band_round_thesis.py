@@ -4,7 +4,7 @@
 (``results/ground/<ground>/layer{1,2,3}.h5`` from ``python benchmarks/ground_thesis.py
 --until scale``) up to the first mirror class's bordered band problem and saves its
 inputs (free eigenvalues, right and left constraint rows; about 0.6 GB) instead of
-solving it. ``round`` then times one round of :func:`railvib.eigen._solve_round` on
+solving it. ``round`` then times one round of :func:`railvib.eigen.solve_round` on
 them: the first slice alone (``first``) or the 16 slices of the stage log's second
 round (``second``), right and left runs, on 2 BLAS threads, and checks each slice's
 right and left eigenvalue counts.
@@ -19,7 +19,7 @@ this script: dump 1 min 41 s; ``first schur`` 24.1 s (591 batched solves), ``fir
 arpack`` 46.7 s (562), no right/left mismatch. The 16-slice figures came from the probe
 this script was cleaned up from (the same calls, /tmp/probe/round16.py, not kept):
 ``second schur`` 186.8 s (411 batched solves), ``second arpack`` 225.9 s (442), no
-mismatch. Before ``railvib.modal._GETRS_LOCK`` that probe's first slice by
+mismatch. Before ``railvib.bandsolve.GETRS_LOCK`` that probe's first slice by
 Krylov-Schur gave wrong eigenvalues on both sides (largest 17,899 and 22,242
 rad^2/s^2 against 25,795).
 """
@@ -32,7 +32,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from railvib import eigen, modal
+from railvib import bandsolve, eigen
 
 SECOND_ROUND_SHIFTS = [32615.3, 48061.3, 61912.4, 74296.6, 85338.3, 96257.8, 106522, 116842, 126883, 136258,
                        145238, 153720, 162350, 171008, 179769, 187796]   # rad^2/s^2, logs/fix_ground
@@ -55,7 +55,7 @@ def dump(ground_dir: str, out: str) -> None:
         np.savez(out, omega2=omega2, R_r=R_r, R_l=R_l, w2_max=w2_max, k0=k0)
         raise _Dumped
 
-    modal._bordered_band = save
+    bandsolve.bordered_band = save
     with threadpool_limits(limits=2):
         try:
             fixed_ground(layers, size_y_m=50.05, f_max_hz=89.0, constraint_spacing_m=1.95, dofs="chain",
@@ -68,11 +68,11 @@ def run_round(path: str, which: str, krylov: str) -> None:
     d = np.load(path)
     omega2, R_r, R_l, w2_max = d["omega2"], d["R_r"], d["R_l"], float(d["w2_max"])
     n = omega2.size
-    factor = modal._bordered_factor(omega2, R_r, R_l)
+    factor = bandsolve.BorderedFactor(omega2, R_r, R_l)
     plans = [(-0.01 * w2_max, 200)] if which == "first" else [(s, 200) for s in SECOND_ROUND_SHIFTS]
     with threadpool_limits(limits=2):
         t0 = time.perf_counter()
-        slices, fig = eigen._solve_round(factor, n, plans, symmetric=False, krylov=krylov, tol=1e-11)
+        slices, fig = eigen.solve_round(factor, n, plans, symmetric=False, krylov=krylov, tol=1e-11)
         wall = time.perf_counter() - t0
     mismatch = 0
     for s in slices:

@@ -2,7 +2,7 @@
 
 The thesis' ground coupling (2.8 h) and fixing (1.1 h, Table 5-1) reduce the stacked
 layer modes under the interface and fixing constraints. Here that step is the
-reduction :func:`railvib.modal._constrained_modes` (``method="band"``: spectrum
+reduction :func:`railvib.reduce.constrained_modes` (``method="band"``: spectrum
 slicing of the bordered problem by block shift-invert Arnoldi), which
 :func:`railvib.modal.join` (``couple_ground``, ``fix_ground``) calls.
 
@@ -18,7 +18,7 @@ their residual vectors) and 4,000 rows (two interfaces and the fixed faces at th
 With ``--classes 2`` the modes and rows form two independent symmetry classes (modes
 alternate between them, each row acts on one class only), as the y-mirror parity
 makes them for the ground (:func:`railvib.ground.y_mirror_classes`); the reduction
-then runs per class (``railvib.modal._constrained_by_class``), unless ``--no-split``
+then runs per class (``railvib.reduce.constrained_by_class``), unless ``--no-split``
 asks for the one reduction of the whole problem, for comparison.
 
 Run by hand (not part of the tests)::
@@ -44,7 +44,7 @@ import warnings
 import numpy as np
 
 from _record import append_record, self_peak_rss_gb
-from railvib import modal
+from railvib import bandsolve, modal, reduce
 from railvib.modal import SpectrumWarning
 
 
@@ -79,22 +79,22 @@ def main() -> None:
     ap.add_argument("--classes", type=int, default=1, help="independent symmetry classes (2: the y-mirror)")
     ap.add_argument("--no-split", action="store_true", help="with --classes: one reduction of the whole problem")
     ap.add_argument("--slice-modes", type=int, default=None,
-                    help="eigenvalues per slice (default: the rule of modal._band_slice_modes)")
+                    help="eigenvalues per slice (default: the rule of bandsolve.band_slice_modes)")
     ap.add_argument("--stop-free", type=int, default=None,
                     help="solve only up to the N-th free eigenvalue (a part of the band, for probes)")
     ap.add_argument("--concurrent", type=int, default=None,
-                    help="slices solved at once, solves batched (default: modal.BAND_CONCURRENT)")
+                    help="slices solved at once, solves batched (default: bandsolve.BAND_CONCURRENT)")
     args = ap.parse_args()
     if args.classes < 1:
         ap.error(f"--classes must be >= 1; got {args.classes}")
     if args.slice_modes is not None:
         if args.slice_modes < 2:
             ap.error(f"--slice-modes must be >= 2; got {args.slice_modes}")
-        modal.BAND_SLICE_MODES_MIN = modal.BAND_SLICE_MODES = args.slice_modes
+        bandsolve.BAND_SLICE_MODES_MIN = bandsolve.BAND_SLICE_MODES = args.slice_modes
     if args.concurrent is not None:
         if args.concurrent < 1:
             ap.error(f"--concurrent must be >= 1; got {args.concurrent}")
-        modal.BAND_CONCURRENT = args.concurrent
+        bandsolve.BAND_CONCURRENT = args.concurrent
     omega2, S_r, S_l, classes = synthetic_problem(args.modes, args.rows, args.f_band, args.skew, args.seed,
                                                   args.classes)
     w2_max = (2 * np.pi * args.f_band) ** 2
@@ -108,10 +108,10 @@ def main() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
         if split:
-            w2, Qr, Ql, health = modal._constrained_by_class(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
+            w2, Qr, Ql, health = reduce.constrained_by_class(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
                                                              "realify", "band", say, classes)
         else:
-            w2, Qr, Ql, health = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
+            w2, Qr, Ql, health = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL,
                                                            method="band", progress=say)
     wall = time.perf_counter() - t0
     peak_gb = self_peak_rss_gb()
@@ -121,7 +121,7 @@ def main() -> None:
     record = dict(benchmark="fix_band_thesis", modes_in=args.modes, rows=args.rows, f_band_hz=args.f_band,
                   stop_free=args.stop_free, f_stop_hz=round(float(np.sqrt(w2_max) / (2 * np.pi)), 3),
                   skew=args.skew, seed=args.seed, classes=args.classes, split=split,
-                  slice_modes=args.slice_modes or "rule", concurrent=modal.BAND_CONCURRENT,
+                  slice_modes=args.slice_modes or "rule", concurrent=bandsolve.BAND_CONCURRENT,
                   wall_s=round(wall, 1), peak_rss_gb=round(peak_gb, 2),
                   health={k: health.get(k) for k in keys}, machine="2 cores, 24 GiB",
                   date=time.strftime("%Y-%m-%d"))

@@ -2,7 +2,7 @@
 
 Two Python threads solve with the same LU factors at once (one BLAS thread), 300
 times; the results are compared with sequential solves. scipy 1.17.1's bundled
-OpenBLAS 0.3.30 is not safe (hence :data:`railvib.modal._GETRS_LOCK`).
+OpenBLAS 0.3.30 is not safe (hence :data:`railvib.bandsolve.GETRS_LOCK`).
 
 Run by hand::
 
@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import ThreadpoolController
 
-from railvib import modal
+from railvib import bandsolve
 
 
 def wrong_results(r: int, lock: bool, reps: int = 300) -> int:
@@ -31,7 +31,7 @@ def wrong_results(r: int, lock: bool, reps: int = 300) -> int:
 
     def solve(i):
         if lock:
-            with modal._GETRS_LOCK:
+            with bandsolve.GETRS_LOCK:
                 return sla.lu_solve(lu, rhs[i], trans=i, check_finite=False)
         return sla.lu_solve(lu, rhs[i], trans=i, check_finite=False)
 

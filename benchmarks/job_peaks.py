@@ -10,7 +10,7 @@ resident memory of each with all its descendants (class workers, forked ``dgeev`
 workers), and keeps each job's peak. Shared pages are counted in every process, so the
 peak is an upper bound of what the job needed (a forked worker's pages twice). A job is
 named by the log file it holds open (``logs/<rule>/<key>.log``, railvib.stage's
-handler). At the end it writes one JSON line per job: rule (the script's stem), log,
+handler). As each job ends it appends one JSON line: rule (the script's stem), log,
 peak_rss_mb, wall_s (first to last sample), samples. Standard library plus psutil.
 """
 
@@ -51,12 +51,16 @@ def _log_of(proc: psutil.Process) -> str | None:
 
 def sample(jobs: dict, now: float, root: str) -> None:
     """One sample of every job of the workflow in directory ``root``."""
-    for proc in psutil.process_iter(["pid", "cmdline", "cwd"]):
+    found = {}
+    for proc in psutil.process_iter(["pid", "ppid", "cmdline", "cwd"]):
         cmd = " ".join(proc.info["cmdline"] or [])
         m = SCRIPT_RE.search(cmd)
-        if not m or "python" not in cmd.split(" ", 1)[0] or proc.info["cwd"] != root:
-            continue
-        key = (proc.info["pid"], m.group(1))
+        if m and "python" in cmd.split(" ", 1)[0] and proc.info["cwd"] == root:
+            found[proc.info["pid"]] = (proc, m)
+    for pid, (proc, m) in found.items():
+        if proc.info["ppid"] in found:
+            continue                    # a job's worker process: counted in its parent's tree
+        key = (pid, m.group(1))
         job = jobs.setdefault(key, dict(rule=m.group(2), log=None, peak_rss_mb=0.0, first=now, last=now, samples=0))
         try:
             rss = _tree_rss(proc)
@@ -88,15 +92,23 @@ def main(argv=None) -> int:
     else:
         watched = psutil.Process(args.watch_pid)
         running, code = (lambda: watched.is_running() and watched.status() != psutil.STATUS_ZOMBIE), (lambda: 0)
-    while running():
-        sample(jobs, time.time() - t0, root)
-        time.sleep(args.interval)
+    n_jobs = 0
     with open(args.out, "a") as fh:
-        for job in sorted(jobs.values(), key=lambda j: j["first"]):
-            fh.write(json.dumps(dict(rule=job["rule"], log=job["log"], peak_rss_mb=round(job["peak_rss_mb"], 1),
-                                     wall_s=round(job["last"] - job["first"], 1), start_s=round(job["first"], 1),
-                                     samples=job["samples"])) + "\n")
-    print(f"{len(jobs)} jobs, exit {code()}, {time.time() - t0:.1f} s; per job: {args.out}", file=sys.stderr)
+        while True:
+            alive = running()
+            now = time.time() - t0
+            sample(jobs, now, root)
+            for key in [k for k, j in jobs.items() if j["last"] < now or not alive]:   # ended: one line each
+                job = jobs.pop(key)
+                n_jobs += 1
+                fh.write(json.dumps(dict(rule=job["rule"], log=job["log"], peak_rss_mb=round(job["peak_rss_mb"], 1),
+                                         wall_s=round(job["last"] - job["first"], 1),
+                                         start_s=round(job["first"], 1), samples=job["samples"])) + "\n")
+                fh.flush()
+            if not alive:
+                break
+            time.sleep(args.interval)
+    print(f"{n_jobs} jobs, exit {code()}, {time.time() - t0:.1f} s; per job: {args.out}", file=sys.stderr)
     return code()
 
 

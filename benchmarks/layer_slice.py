@@ -4,7 +4,7 @@ The class (8,892 DOFs) of ``benchmarks/layer1_eigen.py``'s layer (25 x 50.05 x 3
 0.65 x 0.65 x 0.375 m cells, E = 150 MPa, nu = 0.3, rho = 2000 kg/m^3), one slice of
 k eigenvalues at the shift given (Hz), right and left ARPACK runs, one BLAS thread:
 
-- ``lib``: :func:`railvib.eigen._lu`, one SuperLU factorisation of ``a - sigma I``,
+- ``lib``: :func:`railvib.eigen.splu_solver`, one SuperLU factorisation of ``a - sigma I``,
   plain solves for the right run and transposed ones for the left run;
 - ``both``: factorisations of ``a - sigma I`` and of its transpose, both runs by
   SuperLU's transposed solves (twice as fast as its plain ones here).
@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from _record import append_record
-from railvib import eigen, fdgrid
+from railvib import eigen, fdgrid, krylov
 
 
 def _class_matrix() -> sp.csr_matrix:
@@ -52,16 +52,16 @@ def _slice(a, sigma: float, k: int, variant: str) -> dict:
     calls = {"N": 0, "T": 0}
     t0 = time.perf_counter()
     shifted = sp.csc_matrix(a - sigma * sp.identity(n, format="csr"))
-    raw = _both_factors(shifted) if variant == "both" else eigen._lu(shifted)[0]
+    raw = _both_factors(shifted) if variant == "both" else eigen.splu_solver(shifted)[0]
 
     def solve(b, trans="N"):
         calls[trans] += 1
         return raw(b, trans)
 
     t1 = time.perf_counter()
-    lam_r, _ = eigen._krylov_arpack(solve, n, sigma, k, "N", 1e-10)
+    lam_r, _ = krylov.krylov_arpack(solve, n, sigma, k, "N", 1e-10)
     t2 = time.perf_counter()
-    lam_l, _ = eigen._krylov_arpack(solve, n, sigma, k, "T", 1e-10)
+    lam_l, _ = krylov.krylov_arpack(solve, n, sigma, k, "T", 1e-10)
     t3 = time.perf_counter()
     return dict(factor_s=round(t1 - t0, 2), right_s=round(t2 - t1, 2), left_s=round(t3 - t2, 2),
                 total_s=round(t3 - t0, 2), solves_right=calls["N"], solves_left=calls["T"],

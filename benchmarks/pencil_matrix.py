@@ -1,8 +1,8 @@
 """Benchmark: the damped state problem's standard matrix, ``H = F^-1 E2`` (block-
 diagonal ``F`` inverted in closed form) against ``G = E2^-1 F`` (LU of ``E2`` and m
-triangular solves), as ``modal._pencil_matrix`` forms them for ``dgeev``.
+triangular solves), as ``pencil.pencil_matrix`` forms them for ``dgeev``.
 
-The modal ``F`` of m = 2 k states (k complex pairs, :class:`railvib.modal._StateLayout`)
+The modal ``F`` of m = 2 k states (k complex pairs, :class:`railvib.pencil.StateLayout`)
 and a dense random ``E2``, seed 7; each route timed 3 times, the fastest kept.
 
 Run by hand, on an idle machine::
@@ -19,7 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from _record import append_record
-from railvib import modal
+from railvib import pencil
 
 
 def main(m: int) -> None:
@@ -31,16 +31,16 @@ def main(m: int) -> None:
     F = sp.csr_matrix((np.concatenate([a, -a, -b, -b]), (rows, cols)), (2 * k, 2 * k))
     E2 = np.eye(2 * k) + 0.05 * rng.standard_normal((2 * k, 2 * k))
     times = {}
-    for route, limit in (("H = F^-1 E2", modal.LEFT_FROM_F_MAX_COND), ("G = E2^-1 F", 0.0)):
-        modal.LEFT_FROM_F_MAX_COND, keep = limit, modal.LEFT_FROM_F_MAX_COND
+    for route, limit in (("H = F^-1 E2", pencil.LEFT_FROM_F_MAX_COND), ("G = E2^-1 F", 0.0)):
+        pencil.LEFT_FROM_F_MAX_COND, keep = limit, pencil.LEFT_FROM_F_MAX_COND
         best = np.inf
         for _ in range(3):
             t0 = time.perf_counter()
-            M, Finv = modal._pencil_matrix(E2, F)
+            M, Finv = pencil.pencil_matrix(E2, F)
             inverted = Finv is not None
             best = min(best, time.perf_counter() - t0)
             del M
-        modal.LEFT_FROM_F_MAX_COND = keep
+        pencil.LEFT_FROM_F_MAX_COND = keep
         assert inverted == (route[0] == "H")
         times[route] = best
         print(f"m = {2 * k}: {route}: {best:.2f} s (fastest of 3)", flush=True)

@@ -1,8 +1,8 @@
 """Benchmark: time and memory of add_dampers' dense step after ``dgeev`` (non-symmetric).
 
 Builds a synthetic real modal state pencil like the absorbing boundary's
-(:func:`railvib.modal._pencil_modes`): ``m = 2 k`` states of ``k`` complex damped
-modes (block-diagonal ``E``, ``F`` of :class:`railvib.modal._StateLayout`), and
+(:func:`railvib.pencil.pencil_modes`): ``m = 2 k`` states of ``k`` complex damped
+modes (block-diagonal ``E``, ``F`` of :class:`railvib.pencil.StateLayout`), and
 ``E2 = E + Bw^T Bu`` from ``n_d`` random dampers, then runs ``_pencil_modes``. The
 resident set is sampled every 20 ms; printed: the time of ``dgeev`` and of the
 normalisation and checks, and the peak resident set above the one before the call
@@ -25,7 +25,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from railvib import modal
+from railvib import pencil
 
 
 def _rss_bytes() -> int:
@@ -74,7 +74,7 @@ def main() -> None:
 
     th = threading.Thread(target=sample, daemon=True)
     th.start()
-    lam, X, Y, fac, health = modal._pencil_modes(E2, F, False, say=say)
+    lam, X, Y, fac, health = pencil.pencil_modes(E2, F, False, say=say)
     stop.set()
     th.join()
     unit = m * m * 8

@@ -32,3 +32,9 @@ def nonnegative(value, name: str, unit: str) -> float:
     if x is None or not np.isfinite(x) or x < 0.0:
         raise ValueError(f"{name} must be a finite number >= 0 in {unit}; got {value!r}")
     return x
+
+
+def instance_of(obj, cls, name: str) -> None:
+    """TypeError naming ``name`` unless ``obj`` is a ``cls``."""
+    if not isinstance(obj, cls):
+        raise TypeError(f"{name} must be a {cls.__name__}; got {type(obj).__name__}")

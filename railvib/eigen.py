@@ -21,7 +21,7 @@ Two methods, chosen by problem size:
     a smaller slice; eigenvalues are accepted only from the part of a slice that
     extends the certified range, so none is counted twice and no gap is left
     (:func:`sliced_spectrum`, which also serves the bordered constrained problems
-    of :mod:`railvib.modal` through a factorisation callback). Where one solve is a
+    of :mod:`railvib.bandsolve` through a factorisation callback). Where one solve is a
     pass over dense rows (the bordered problems), several slices are solved at once
     in rounds, one thread per slice and side, their solves gathered into one batched
     pass (:class:`_Batcher`, :func:`_sliced_rounds`).
@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import logging
 import threading
 import time
 from dataclasses import dataclass, field
@@ -44,7 +43,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-log = logging.getLogger(__name__)
+from railvib.krylov import KRYLOV, run_krylov
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,7 @@ class BandModes:
     imag: np.ndarray | None = None
 
 
-def _biorthonormalise(x: np.ndarray, y: np.ndarray, measure: bool = True) -> tuple[np.ndarray, float | None]:
+def biorthonormal_left(x: np.ndarray, y: np.ndarray, measure: bool = True) -> tuple[np.ndarray, float | None]:
     """Rescale the left vectors so that y^T x = I; handles degenerate eigenvalues.
 
     Returns the new left vectors and ``max |y^T x - I|`` measured on them, or None with
@@ -139,7 +138,7 @@ def dense_band(a: np.ndarray, lam_max: float, lam_min: float = -np.inf) -> BandM
     sel = sel[np.argsort(lam.real[sel])]
     lam_k, xr, max_imag = _realify(lam[sel], vr[:, sel], scale)
     _, yl, _ = _realify(lam[sel], vl[:, sel].conj(), scale)
-    yl, err = _biorthonormalise(xr, yl)
+    yl, err = biorthonormal_left(xr, yl)
     return BandModes(lam_k, xr, yl, dict(method="dense", max_rel_imag=max_imag, biorth_error=err,
                                          seconds=time.perf_counter() - t0, n=a.shape[0]))
 
@@ -176,7 +175,7 @@ def band_modes_symmetric(a: sp.spmatrix, lam_max: float, *, method: str = "auto"
     eye = sp.identity(n, format="csr")
 
     def factor(sigma):
-        return _lu(sp.csc_matrix(a - sigma * eye))[0]
+        return splu_solver(sp.csc_matrix(a - sigma * eye))[0]
 
     scale = float(abs(a).sum(axis=1).max())
     band = sliced_spectrum(factor, n, lam_max, scale, slice_modes=slice_modes, symmetric=True,
@@ -192,7 +191,7 @@ def band_modes_symmetric(a: sp.spmatrix, lam_max: float, *, method: str = "auto"
     return BandModes(lam, v, v, health)
 
 
-def _lu(a: sp.csc_matrix):
+def splu_solver(a: sp.csc_matrix):
     """Sparse LU (SuperLU, COLAMD ordering) with plain and transposed solves.
 
     Measured on a thesis layer-1 symmetry class (8,892 DOFs): COLAMD gives the least
@@ -208,194 +207,6 @@ def _lu(a: sp.csc_matrix):
     """
     lu = spla.splu(sp.csc_matrix(a), permc_spec="COLAMD")
     return (lambda b, trans="N": lu.solve(b, trans=trans)), "superlu"
-
-
-def _krylov_arpack(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10):
-    """The k eigenpairs nearest ``sigma`` of the operator whose shift-inverse is ``solve``.
-
-    Shift-invert ARPACK with ``ncv = 1.5 k + 20`` Lanczos vectors: measured on a thesis
-    layer-1 class (8,892 DOFs, k = 400, one thread), 17.3 s against 20.0 s with
-    ``2 k + 20``: a restart costs fewer solves than the longer orthogonalisation saves.
-    """
-    op = spla.LinearOperator((n, n), matvec=lambda b: solve(b, trans), dtype=float)
-    dummy = spla.LinearOperator((n, n), matvec=lambda b: b, dtype=float)   # only OPinv is used
-    ncv = min(n - 1, max(int(1.5 * k) + 20, k + 2))
-    v0 = solve(np.ones(n) + np.linspace(0.0, 1.0, n), trans)   # deterministic start, in the operator's range
-    lam, vec = spla.eigs(dummy, k=k, sigma=sigma, OPinv=op, which="LM", tol=tol, ncv=ncv, v0=v0)
-    return lam, vec
-
-
-def _krylov_block(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10,
-                  block: int = 32, seed: int = 0):
-    """Block shift-invert Arnoldi: the k eigenpairs nearest ``sigma``.
-
-    ``solve(B, trans)`` applies ``(A - sigma I)^-1`` (or its transpose) to a block
-    of ``block`` vectors at once, which is what pays where one solve is a pass over
-    dense constraint rows (:func:`railvib.modal._constrained_modes`): a block costs
-    about what one vector costs. The basis is orthogonalised by two passes of block
-    classical Gram-Schmidt (BLAS 3). Ritz pairs of the block Hessenberg matrix are
-    accepted by their residual ``|H_(j+1,j) s_last| <= tol |theta|``; the basis grows
-    until the ``k`` Ritz values of largest ``|theta|`` have all converged, with no
-    unconverged one among them. The start block is seeded (``seed``): no hidden
-    randomness.
-    """
-    # a block much wider than k/12 leaves the Krylov polynomial too low a degree
-    # (k = 60 with 32-wide blocks: 38 of 60 converged in 416 vectors)
-    block = int(max(1, min(block, k // 12, (n - k) // 4)))
-    max_dim = int(min(n - block, 5 * k + 4 * block)) // block * block
-    if max_dim < k + block:
-        raise ValueError(f"block Arnoldi: k = {k} eigenpairs need more than the {n} unknowns allow")
-    rng = np.random.default_rng(seed)
-    V = np.zeros((n, max_dim + block), order="F")
-    H = np.zeros((max_dim + block, max_dim))
-    V[:, :block] = np.linalg.qr(solve(rng.standard_normal((n, block)), trans))[0]
-    c, next_check = 0, int(1.5 * k)
-    while True:
-        W = solve(V[:, c:c + block], trans)
-        cc = c + block
-        for _ in range(2):
-            h = V[:, :cc].T @ W
-            W -= V[:, :cc] @ h
-            H[:cc, c:cc] += h
-        Q, R = np.linalg.qr(W)
-        small = np.abs(np.diag(R)) <= 1e-13 * max(np.abs(R).max(), 1e-300)
-        if np.any(small):       # an invariant subspace was found: continue with fresh directions
-            Z = rng.standard_normal((n, int(small.sum())))
-            for _ in range(2):
-                Z -= V[:, :cc] @ (V[:, :cc].T @ Z)
-                Z -= Q[:, ~small] @ (Q[:, ~small].T @ Z)
-            Q[:, small] = np.linalg.qr(Z)[0]
-            R[small, :] = 0.0
-        V[:, cc:cc + block] = Q
-        H[cc:cc + block, c:cc] = R
-        c = cc
-        if c < next_check and c < max_dim:
-            continue
-        theta, S = sla.eig(H[:c, :c], check_finite=False)
-        res = np.linalg.norm(H[c:c + block, c - block:c] @ S[c - block:c, :], axis=0)
-        conv = res <= tol * np.abs(theta)
-        order = np.argsort(-np.abs(theta), kind="stable")
-        bad = np.flatnonzero(~conv[order])
-        prefix = int(bad[0]) if bad.size else c
-        if prefix >= k:
-            sel = order[:k]
-            return sigma + 1.0 / theta[sel], V[:, :c] @ S[:, sel]
-        if c >= max_dim:
-            raise RuntimeError(f"block Arnoldi at sigma = {sigma:.6g}: only {prefix} of {k} eigenpairs "
-                               f"converged in {c} basis vectors")
-        # the converged prefix grows at least linearly with the basis: aim a little past k
-        rate = max(prefix, 1) / c
-        next_check = c + max(block, int(min(0.2 * c, 1.05 * (k - prefix) / max(rate, 0.25)) // block * block))
-
-
-def _krylov_schur(solve, n: int, sigma: float, k: int, trans: str, tol: float = 1e-10, max_restarts: int = 200):
-    """Shift-invert Krylov-Schur (Stewart 2001): the k eigenpairs nearest ``sigma``.
-
-    The same problem and basis size as :func:`_krylov_arpack` (``ncv = 1.5 k + 20``
-    Arnoldi vectors, the same deterministic start vector, Ritz pairs accepted when
-    their residual ``|b^T s| <= tol |theta|``), written with numpy so that every
-    heavy step is a BLAS call that releases the GIL: classical Gram-Schmidt with a
-    second pass when the first loses more than 30 % of the norm (DGKS, as ARPACK),
-    and a restart that keeps the ``k + (ncv - k) / 4`` wanted Schur vectors by one
-    matrix product (BLAS 3) after an ordered real Schur form of the small matrix.
-    Slices solved at once (:func:`_solve_round`) then run their Krylov work in
-    parallel, where scipy's ARPACK holds the GIL: measured on the synthetic problem
-    of benchmarks/fix_band_thesis.py (23,500 modes, 1,570 rows, 16 slices of k =
-    200), one BLAS thread: CPU time / wall time 1.03 with ARPACK.
-
-    The band solver's default (:data:`railvib.modal.BAND_KRYLOV`). A first trial on
-    the thesis fixing (2026-12-18) had its runs miss eigenvalues in every slice: the
-    batched solves split over two threads called scipy's ``lu_solve``, whose OpenBLAS
-    ``getrs`` is not thread-safe (:data:`railvib.modal._GETRS_LOCK`); the slice's
-    right/left check caught it (:class:`SliceMismatch`; the round then solves the
-    slice again by ARPACK).
-
-    Raises RuntimeError if the k wanted pairs have not converged after
-    ``max_restarts`` restarts (:func:`_run_krylov` then falls back to ARPACK).
-    """
-    m = int(min(n - 1, max(int(1.5 * k) + 20, k + 2)))
-    if k >= m:
-        raise ValueError(f"Krylov-Schur: k = {k} eigenpairs need more than the {n} unknowns allow")
-    keep = int(min(m - 1, k + (m - k) // 4))
-    V = np.zeros((n, m + 1), order="F")
-    H = np.zeros((m + 1, m))
-    v = solve(np.ones(n) + np.linspace(0.0, 1.0, n), trans)
-    V[:, 0] = v / np.linalg.norm(v)
-    rng = None
-    j0 = 0
-    # convergence is checked on the full basis only, as ARPACK does: checked every few
-    # steps inside a cycle (from k + (m - k) / 2 vectors), a left run on the thesis fixing
-    # stopped with 21 of the k nearest eigenvalues missing from its converged set
-    # (2026-12-18; the slice's right/left check caught it)
-    for restart in range(max_restarts + 1):
-        for j in range(j0, m):
-            w = solve(V[:, j], trans)
-            Vj = V[:, :j + 1]
-            norm0 = np.linalg.norm(w)
-            h = Vj.T @ w
-            w -= Vj @ h
-            nrm = np.linalg.norm(w)
-            if nrm < 0.717 * norm0:        # DGKS: one more pass
-                h2 = Vj.T @ w
-                w -= Vj @ h2
-                h += h2
-                nrm = np.linalg.norm(w)
-            H[:j + 1, j] = h
-            if nrm <= 1e-14 * max(norm0, 1e-300):   # invariant subspace: continue with a fresh direction
-                rng = rng or np.random.default_rng(j)
-                w = rng.standard_normal(n)
-                for _ in range(2):
-                    w -= Vj @ (Vj.T @ w)
-                H[j + 1, j] = 0.0
-                V[:, j + 1] = w / np.linalg.norm(w)
-            else:
-                H[j + 1, j] = nrm
-                V[:, j + 1] = w / nrm
-        Hm = H[:m, :m]
-        b = H[m, :m].copy()
-        theta, S = sla.eig(Hm, check_finite=False)
-        order = np.argsort(-np.abs(theta), kind="stable")
-        res = np.abs(b @ S)
-        kk = k
-        if theta[order[kk - 1]].imag != 0 and abs(theta[order[kk]] - np.conj(theta[order[kk - 1]])) \
-                <= 1e-12 * abs(theta[order[0]]):
-            kk += 1                       # the k-th is one of a conjugate pair: return both
-        want = order[:kk]
-        if np.all(res[want] <= tol * np.abs(theta[want])):
-            x = np.empty((n, kk), complex)
-            x.real = V[:, :m] @ S[:, want].real
-            x.imag = V[:, :m] @ S[:, want].imag
-            x /= np.linalg.norm(x, axis=0)
-            return sigma + 1.0 / theta[want], x
-        if restart == max_restarts:
-            break
-        mags = np.abs(theta[order])
-        p = keep
-        p_max = m - max(2, (m - k) // 8)      # every restart adds at least (m - k) / 8 vectors
-        for _attempt in range(8):
-            while p < p_max and mags[p - 1] - mags[p] <= 1e-10 * mags[p - 1]:   # keep a pair whole
-                p += 1
-            tau = 0.5 * (mags[p - 1] + mags[p])
-            try:   # LAPACK gees refuses a reordering that round-off moved across tau
-                T, Z, sdim = sla.schur(Hm, output="real", sort=lambda re, im: re * re + im * im > tau * tau,
-                                       check_finite=False)
-                break
-            except np.linalg.LinAlgError:
-                p += 1
-        else:
-            raise RuntimeError(f"Krylov-Schur at sigma = {sigma:.6g}: the Schur form could not be reordered")
-        p = int(sdim)
-        V[:, :p] = V[:, :m] @ Z[:, :p]
-        V[:, p] = V[:, m]
-        H[:] = 0.0
-        H[:p, :p] = T[:p, :p]
-        H[p, :p] = b @ Z[:, :p]
-        j0 = p
-    raise RuntimeError(f"Krylov-Schur at sigma = {sigma:.6g}: {k} eigenpairs not converged after "
-                       f"{max_restarts} restarts")
-
-
-KRYLOV = {"arpack": _krylov_arpack, "block": _krylov_block, "schur": _krylov_schur}
 
 
 @dataclass(frozen=True)
@@ -423,24 +234,12 @@ class _Slice:
         return self.sigma + self.radius
 
 
-def _run_krylov(krylov: str, solve, n: int, sigma: float, k: int, trans: str, tol: float):
-    """The Krylov method named, falling back to ARPACK (whose restarts converge) when
-    block Arnoldi does not converge in its basis."""
-    try:
-        return KRYLOV[krylov](solve, n, sigma, k, trans, tol)
-    except RuntimeError as err:
-        if krylov == "arpack":
-            raise
-        log.warning("%s; ARPACK used for this slice", err)
-        return _krylov_arpack(solve, n, sigma, k, trans, tol)
-
-
 def _solve_slice(factor, n: int, sigma: float, k: int, *, symmetric: bool, krylov: str, tol: float,
                  margin: float = 0.98) -> _Slice:
     ts = time.perf_counter()
     solve = factor(sigma)
-    lr, xr = _run_krylov(krylov, solve, n, sigma, k, "N", tol)
-    ll, yl = (lr, xr) if symmetric else _run_krylov(krylov, solve, n, sigma, k, "T", tol)
+    lr, xr = run_krylov(krylov, solve, n, sigma, k, "N", tol)
+    ll, yl = (lr, xr) if symmetric else run_krylov(krylov, solve, n, sigma, k, "T", tol)
     radius = margin * float(np.abs(lr - sigma).max())
     return _Slice(sigma, radius, lr, xr, ll, yl, time.perf_counter() - ts)
 
@@ -452,7 +251,7 @@ class _Batcher:
     with its slot, vector (or block) and ``trans``, and waits. When every run still
     active has a solve waiting, the last to arrive applies ``solve_many`` to all of
     them at once and wakes the others. A bordered solve is a pass over the dense
-    constraint rows (:func:`railvib.modal._bordered_factor`): p vectors in one pass
+    constraint rows (:func:`railvib.bandsolve.BorderedFactor`): p vectors in one pass
     cost little more than one, so p slices in lockstep share it. Each run receives
     exactly the vectors a run of its own would: the result does not depend on the
     batching (test: ``test_concurrent_slices_equal_sequential``).
@@ -500,7 +299,7 @@ class _Batcher:
                 self._run()
 
 
-def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: bool, krylov: str, tol: float,
+def solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: bool, krylov: str, tol: float,
                  margin: float = 0.98) -> tuple[list[_Slice], dict]:
     """Solve the slices ``plans`` (shift, eigenvalue count) at once, their solves batched.
 
@@ -545,7 +344,7 @@ def _solve_round(factor, n: int, plans: list[tuple[float, int]], *, symmetric: b
     def run(i: int, trans: str) -> None:
         sigma, k = plans[i]
         try:
-            found[i, trans] = _run_krylov(krylov, lambda b, tr: batcher.solve(i, b, tr), n, sigma, k, trans, tol)
+            found[i, trans] = run_krylov(krylov, lambda b, tr: batcher.solve(i, b, tr), n, sigma, k, trans, tol)
         except BaseException as err:   # re-raised in the calling thread below
             found[i, trans] = err
         finally:
@@ -618,7 +417,7 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
     ``fill`` of its ``k_max`` eigenvalues, its shift at the midpoint of its interval
     (the k eigenvalues nearest a real shift fill a symmetric interval). A part that
     needs fewer than ``k_max`` gets one slice sized for it, with 30 % and 5 % of
-    ``k_max`` to spare, as in :func:`_plan`.
+    ``k_max`` to spare, as in :func:`plan_slice`.
     """
     gaps, x = [], covered
     for lo, hi in sorted(windows):
@@ -653,11 +452,11 @@ def _plan_round(covered: float, lam_max: float, windows: list[tuple[float, float
 #: Default ``fold_tail`` of :func:`sliced_spectrum`: a round may take up to this
 #: fraction more than ``concurrent`` slices when they finish the band, rather than
 #: leaving them to a round of their own. Off (0); the band solver of the fixing sets
-#: its own (:data:`railvib.modal.BAND_FOLD_TAIL`, where its cost is measured).
+#: its own (:data:`railvib.bandsolve.BAND_FOLD_TAIL`, where its cost is measured).
 FOLD_TAIL = 0.0
 
 
-def _fold_tail(plans: list, concurrent: int, fold: float | None = None) -> list:
+def round_plans(plans: list, concurrent: int, fold: float | None = None) -> list:
     """The slices of one round from ``plans`` (all the slices needed to finish the band,
     or more than ``2 concurrent``, in :func:`_plan_round`'s order): all of them if they
     are at most ``(1 + fold) concurrent``, else the first ``concurrent``. ``fold``
@@ -668,7 +467,7 @@ def _fold_tail(plans: list, concurrent: int, fold: float | None = None) -> list:
 
 def _density_counting(s: _Slice, covered: float):
     """A counting function for :func:`_plan_round` from the density measured on slice
-    ``s``, growing as sqrt(lam) as in :func:`_plan` (its value at ``covered`` is 0,
+    ``s``, growing as sqrt(lam) as in :func:`plan_slice` (its value at ``covered`` is 0,
     negative below)."""
     density, lam0 = _density(s)
 
@@ -795,10 +594,10 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
             plans = [(lam_start, k_max)]
         else:
             count = _scaled_counting(counting, last) if counting is not None else _density_counting(last, covered)
-            plans = _fold_tail(_plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max,
+            plans = round_plans(_plan_round(covered, lam_max, [(p.lo, p.hi) for _, p in pending], count, k_max,
                                            2 * concurrent + 1, scale), concurrent, fold_tail)
         n_rounds += 1
-        solved, figures = _solve_round(factor, n, plans, symmetric=symmetric, krylov=krylov, tol=tol)
+        solved, figures = solve_round(factor, n, plans, symmetric=symmetric, krylov=krylov, tol=tol)
         batches += figures["batches"]
         columns += figures["columns"]
         say(f"round {n_rounds}: {len(plans)} slices at once, {figures['batches']} batched solves of "
@@ -846,7 +645,7 @@ def _sliced_rounds(factor, n: int, lam_max: float, scale: float, *, slice_modes:
         say(f"slice {num}: shift {s.sigma:.6g} rad^2/s^2: beyond the band, not needed")
     pending = last = None
     lam, x, y, im = acc.assemble(lam_max)
-    y, err = _biorthonormalise(x, y) if biorthonormalise else (y, None)
+    y, err = biorthonormal_left(x, y) if biorthonormalise else (y, None)
     overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch:
         say(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
@@ -885,7 +684,7 @@ def _density(s: _Slice) -> tuple[float, float]:
     return max(found, 1) / width, base + 0.5 * width
 
 
-def _plan(covered: float, target: float, density: float, lam0: float, k_max: int,
+def plan_slice(covered: float, target: float, density: float, lam0: float, k_max: int,
           overlap: float = 0.15) -> tuple[float, int]:
     """Shift and eigenvalue count of the next slice, from the measured density.
 
@@ -934,19 +733,19 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         ``A`` is symmetric: the left vectors are the right ones (one Krylov run per
         slice instead of two).
     krylov : "arpack" or "block"
-        :func:`_krylov_arpack` (one vector per solve) or :func:`_krylov_block`.
+        :func:`railvib.krylov.krylov_arpack` (one vector per solve) or :func:`railvib.krylov.krylov_block`.
     tol : float
         Relative residual of the accepted Ritz pairs.
     lam_start : float, optional
         Shift of the first slice (default ``-1e-6 lam_max``: just below the rigid
         modes at 0).
     concurrent : int
-        Slices solved at once, their solves batched (:func:`_solve_round`); needs a
+        Slices solved at once, their solves batched (:func:`solve_round`); needs a
         ``factor`` with a ``many(shifts) -> solve_many(items)`` method (``items``: a
         list of ``(slot, b, trans)``, the result a list of solutions). 1: one slice
         after another, each planned from the density measured on the one before.
         A round that finishes the band may take up to ``(1 + fold_tail) concurrent``
-        slices (:func:`_fold_tail`).
+        slices (:func:`round_plans`).
     counting : callable(lam) -> float, optional
         With ``concurrent > 1``: an estimate of the number of eigenvalues below lam
         (e.g. the unconstrained eigenvalues of a constrained problem, whose
@@ -964,7 +763,7 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
         Rescale the left vectors so that ``left^T right = I`` (default). False returns
         them as the slices give them (unit length, ``biorth_error`` None), for a caller
         that modifies the vectors and biorthonormalises them itself (the bordered band
-        of :func:`railvib.modal._bordered_band`).
+        of :func:`railvib.bandsolve.bordered_band`).
 
     Notes
     -----
@@ -1029,10 +828,10 @@ def sliced_spectrum(factor, n: int, lam_max: float, scale: float, *, slice_modes
             break
         density, lam0 = _density(s)
         target = stash.lo if stash is not None else lam_max
-        sigma, k = _plan(covered, target, density, lam0, k_max)
+        sigma, k = plan_slice(covered, target, density, lam0, k_max)
     s = stash = None
     lam, x, y, im = acc.assemble(lam_max)
-    y, err = _biorthonormalise(x, y) if biorthonormalise else (y, None)
+    y, err = biorthonormal_left(x, y) if biorthonormalise else (y, None)
     overlap_checked, overlap_mismatch = acc.overlap_checked, acc.overlap_mismatch
     if overlap_mismatch and progress:
         progress(f"WARNING: {overlap_mismatch} eigenvalues found by one overlapping slice and not the other")
@@ -1058,7 +857,7 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, krylo
     progress : callable(str), optional
         Receives one line per slice (shift, eigenvalues accepted, seconds).
 
-    Each slice factorises ``a - sigma I`` once (SuperLU, :func:`_lu`) and runs the
+    Each slice factorises ``a - sigma I`` once (SuperLU, :func:`splu_solver`) and runs the
     Krylov method on it and on its transpose; see :func:`sliced_spectrum`.
     """
     a = sp.csr_matrix(a, dtype=float)
@@ -1066,7 +865,7 @@ def sliced_band(a: sp.spmatrix, lam_max: float, *, slice_modes: int = 400, krylo
     eye = sp.identity(n, format="csr")
 
     def factor(sigma):
-        return _lu(sp.csc_matrix(a - sigma * eye))[0]
+        return splu_solver(sp.csc_matrix(a - sigma * eye))[0]
 
     scale = float(abs(a).sum(axis=1).max())  # bound on |lam|
     return sliced_spectrum(factor, n, lam_max, scale, slice_modes=slice_modes, krylov=krylov,

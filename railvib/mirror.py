@@ -58,7 +58,10 @@ def dof_mirror(coords: np.ndarray, component: np.ndarray, axis: int, plane_m: fl
     comp = np.asarray(component).astype(np.int64)
     mirrored = coords.copy()
     mirrored[:, axis] = 2.0 * plane_m - mirrored[:, axis]
-    key = lambda c: [tuple(r) for r in np.column_stack([np.round(c / tol_m).astype(np.int64), comp])]
+
+    def key(c):
+        return [tuple(r) for r in np.column_stack([np.round(c / tol_m).astype(np.int64), comp])]
+
     # a point may carry several DOFs of one component (stacked blocks share their
     # interface points): the j-th occurrence maps to the j-th occurrence of the mirror
     index: dict = {}
@@ -198,7 +201,7 @@ def class_rows(rows: RowMirror, parity: int) -> np.ndarray:
     rows that repeat an earlier one are dropped, and so are the vanishing rows. At the
     thesis fixing this halves the rows whose singular value decomposition each class
     needs (3,140 to 1,570 rows of 23,273 columns, random: 82.7 s against 24.9 s for one
-    decomposition, ``modal._row_basis``, on a 2-core AMD EPYC 2.0 GHz machine).
+    decomposition, ``constraint.row_basis``, on a 2-core AMD EPYC 2.0 GHz machine).
 
     Returns
     -------
@@ -211,3 +214,29 @@ def class_rows(rows: RowMirror, parity: int) -> np.ndarray:
     pair_first = own & (rows.partner > idx)
     self_kept = own & (rows.partner == idx) & (parity * rows.sign > 0)
     return np.flatnonzero(pair_first | self_kept)
+
+
+def check_parities(labels: np.ndarray) -> np.ndarray:
+    """``labels`` if all are mirror parities +1 / -1 (what ``mirror=`` needs), else ValueError."""
+    if not set(np.unique(labels).tolist()) <= {-1, 1}:
+        raise ValueError(f"mirror: classes must be mirror parities +1 / -1; got labels "
+                         f"{np.unique(labels)[:6].tolist()}")
+    return labels
+
+
+def mirror_fill(rows: np.ndarray, mirror, ndof: int, name: str = "mirror"):
+    """``(formed, other, source, sign)`` for the sorted kept DOFs ``rows`` of a set of
+    ``ndof`` DOFs under the DOF mirror ``(perm, sign)``: positions in ``rows`` of the
+    DOFs ``d <= perm[d]`` (formed) and of the others, their mirror images' positions,
+    and ``sign[d]`` of the others (times the class parity it gives their factor)."""
+    perm, sign = (np.asarray(a) for a in mirror)
+    if perm.shape != (ndof,) or sign.shape != (ndof,) or not np.array_equal(np.sort(perm), np.arange(ndof)):
+        raise ValueError(f"{name} must be (perm, sign), a permutation of the {ndof} DOFs and their signs")
+    pr = perm[rows]
+    src = np.searchsorted(rows, pr)
+    if np.any(src >= rows.size) or np.any(rows[np.minimum(src, max(rows.size - 1, 0))] != pr):
+        raise ValueError(f"{name}: the kept DOFs are not mapped onto themselves")
+    rep = rows <= pr
+    other = np.flatnonzero(~rep)
+    return np.flatnonzero(rep), other, src[other], sign[rows[other]].astype(float)
+

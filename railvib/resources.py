@@ -319,10 +319,11 @@ def track_modes(dofs: float, embankment: bool = False, threads: int = 2) -> Requ
 
 def rail_flexibility(dofs: float, embankment: bool = False) -> Request:
     """``rail_flexibility``: one sparse LDL^T / LU of the FE track: the default track
-    1.75 GB, 38 s; the embankment 1.86 GB, 54 s (benchmarks/README.md); scaled with the
-    track's factorisation law (``track_modes``), not measured at thesis size."""
+    1.75 GB, 38 s; the soft embankment (56,318 DOFs) 1.86 GB, 54 s (benchmarks/README.md;
+    the law: 2.29 GB); scaled with the track's factorisation law (``track_modes``), not
+    measured at thesis size."""
     r = float(dofs) / 47492.0
-    return request(1.75 * r ** 0.886 * (1.5 if embankment else 1.0), 1.0 * r ** 1.28 * (2.0 if embankment else 1.0))
+    return request(1.75 * r ** 0.886 * (1.1 if embankment else 1.0), 1.0 * r ** 1.28 * (2.0 if embankment else 1.0))
 
 
 def damp_track(modes: float, dofs: float) -> Request:

@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from railvib import eigen, fdgrid
+from railvib import eigen, fdgrid, krylov
 from railvib.soil import layer_modes
 from reference.ritz_block import ritz_block_modes
 
@@ -245,12 +245,12 @@ def test_sliced_band_fills_a_gap_when_the_density_grows_faster_than_predicted():
 
 def test_slice_planner_sizes_the_last_slice_to_what_is_left():
     # 1 eigenvalue per unit lam at lam0 = 100: 20 are left below the band's end
-    sigma, k = eigen._plan(covered=100.0, target=120.0, density=1.0, lam0=100.0, k_max=400)
+    sigma, k = eigen.plan_slice(covered=100.0, target=120.0, density=1.0, lam0=100.0, k_max=400)
     assert sigma == pytest.approx(110.0)
     need = 20 * np.sqrt(1.2)
     assert 1.3 * need < k < 1.3 * need + 30
     # a full slice: k_max eigenvalues, overlapping the covered range by 15 % of its radius
-    sigma, k = eigen._plan(covered=100.0, target=10_000.0, density=1.0, lam0=100.0, k_max=400)
+    sigma, k = eigen.plan_slice(covered=100.0, target=10_000.0, density=1.0, lam0=100.0, k_max=400)
     r = (sigma - 100.0) / 0.85
     assert k == 400
     assert 2 * r * np.sqrt(sigma / 100.0) == pytest.approx(400, rel=1e-3)
@@ -293,16 +293,16 @@ def test_krylov_schur_returns_conjugate_pairs_whole_and_reports_non_convergence(
     ev = np.linalg.eigvals(a)
     near = ev[np.argsort(np.abs(ev - sigma))]
     for k in (20, 21, 40):
-        lam, x = eigen._krylov_schur(solve, n, sigma, k, "N", 1e-11)
+        lam, x = krylov.krylov_schur(solve, n, sigma, k, "N", 1e-11)
         assert lam.size in (k, k + 1)
         cplx = lam[np.abs(lam.imag) > 1e-8]
         assert all(np.min(np.abs(lam - c.conjugate())) < 1e-8 for c in cplx)   # pairs whole
         np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(near[:lam.size]), atol=1e-8)
         assert np.abs(a @ x - x * lam).max() < 1e-8
     with pytest.raises(RuntimeError, match="not converged after 0 restarts"):
-        eigen._krylov_schur(solve, n, sigma, 40, "N", 1e-11, max_restarts=0)
-    monkeypatch.setitem(eigen.KRYLOV, "schur", functools.partial(eigen._krylov_schur, max_restarts=0))
-    lam, x = eigen._run_krylov("schur", solve, n, sigma, 40, "N", 1e-11)   # ARPACK takes over
+        krylov.krylov_schur(solve, n, sigma, 40, "N", 1e-11, max_restarts=0)
+    monkeypatch.setitem(krylov.KRYLOV, "schur", functools.partial(krylov.krylov_schur, max_restarts=0))
+    lam, x = krylov.run_krylov("schur", solve, n, sigma, 40, "N", 1e-11)   # ARPACK takes over
     np.testing.assert_allclose(np.sort_complex(lam), np.sort_complex(near[:lam.size]), atol=1e-8)
 
 

@@ -9,7 +9,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 import assembled as A
-from railvib import modal
+from railvib import bandsolve, constraint, modal, reduce
 from railvib.modal import SpectrumWarning, TruncationWarning
 from railvib.modalset import ModalSet
 
@@ -513,8 +513,8 @@ def test_band_solver_equals_dense(skew):
     w2_max = (2 * np.pi * 25.0) ** 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        wd, Qd, Ld, hd = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
-        wb, Qb, Lb, hb = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band")
+        wd, Qd, Ld, hd = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wb, Qb, Lb, hb = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band")
     assert wd.size == wb.size > 100
     assert hb["band_solver"].startswith("bordered") and hb["constraint_rank"] == hd["constraint_rank"] == 300
     el = wd > 0
@@ -532,13 +532,13 @@ def test_band_solver_in_several_slices_equals_dense(skew, krylov, monkeypatch):
     slices; the result is the dense one and every overlap agrees."""
     omega2, S_r, S_l = _random_modal_problem(skew=skew)
     w2_max = (2 * np.pi * 25.0) ** 2
-    monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
-    monkeypatch.setattr(modal, "BAND_KRYLOV", krylov)
+    monkeypatch.setattr(bandsolve, "BAND_SLICE_MODES", 60)
+    monkeypatch.setattr(bandsolve, "BAND_KRYLOV", krylov)
     lines = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        wd, Qd, Ld, hd = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
-        wb, Qb, Lb, hb = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
+        wd, Qd, Ld, hd = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wb, Qb, Lb, hb = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
                                                   progress=lines.append)
     assert hb["band_solver_slices"] >= 4 and hb["band_solver_overlap_checked"] > 0
     assert hb["band_solver_overlap_mismatch"] == 0
@@ -591,20 +591,20 @@ def test_join_equals_couple_then_fix():
 
 
 def test_band_slice_size_grows_with_the_problem_and_is_clipped():
-    k = [modal._band_slice_modes(n, r) for n, r in ((3_000, 400), (7_500, 1_000), (15_000, 2_000), (60_000, 8_000))]
-    assert k[0] == modal.BAND_SLICE_MODES_MIN
+    k = [bandsolve.band_slice_modes(n, r) for n, r in ((3_000, 400), (7_500, 1_000), (15_000, 2_000), (60_000, 8_000))]
+    assert k[0] == bandsolve.BAND_SLICE_MODES_MIN
     assert k == sorted(k) and k[1] > k[0]
-    assert k[-1] == modal.BAND_SLICE_MODES
+    assert k[-1] == bandsolve.BAND_SLICE_MODES
 
 
 def _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, concurrent, krylov="arpack"):
-    monkeypatch.setattr(modal, "BAND_SLICE_MODES", 60)
-    monkeypatch.setattr(modal, "BAND_CONCURRENT", concurrent)
-    monkeypatch.setattr(modal, "BAND_KRYLOV", krylov)
+    monkeypatch.setattr(bandsolve, "BAND_SLICE_MODES", 60)
+    monkeypatch.setattr(bandsolve, "BAND_CONCURRENT", concurrent)
+    monkeypatch.setattr(bandsolve, "BAND_KRYLOV", krylov)
     lines = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        out = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
+        out = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="band",
                                        progress=lines.append)
     return out, lines
 
@@ -639,7 +639,7 @@ def test_batched_bordered_solves_equal_single_solves():
     omega2, S_r, S_l = _random_modal_problem(n=600, n_c=80, skew=0.05)
     R_r = np.linalg.qr(S_r.T)[0].T
     R_l = np.linalg.qr(S_l.T)[0].T
-    factor = modal._bordered_factor(omega2, R_r, R_l)
+    factor = bandsolve.BorderedFactor(omega2, R_r, R_l)
     rng = np.random.default_rng(0)
     shifts = [1.0e3, 5.0e4]
     items = [(0, rng.standard_normal(600), "N"), (1, rng.standard_normal(600), "T"),
@@ -653,7 +653,7 @@ def test_batched_bordered_solves_equal_single_solves():
 
 def test_batched_solves_from_two_threads_equal_sequential():
     """The Krylov-Schur rounds run halves of a batch in two threads on one BLAS thread.
-    scipy's bundled OpenBLAS getrs gives wrong results when called so (modal._GETRS_LOCK):
+    scipy's bundled OpenBLAS getrs gives wrong results when called so (bandsolve.GETRS_LOCK):
     the solves from two threads at once must equal the sequential ones, every time."""
     from concurrent.futures import ThreadPoolExecutor
 
@@ -664,7 +664,7 @@ def test_batched_solves_from_two_threads_equal_sequential():
     omega2 = np.sort(rng.uniform(0.0, 1.0e6, n))
     R_r = np.linalg.qr(rng.standard_normal((n, r)))[0].T
     R_l = np.linalg.qr(R_r.T + 0.05 * rng.standard_normal((n, r)))[0].T
-    solve_many = modal._bordered_factor(omega2, R_r, R_l).many([2.0e5, 6.0e5])
+    solve_many = bandsolve.BorderedFactor(omega2, R_r, R_l).many([2.0e5, 6.0e5])
     halves = [[(0, rng.standard_normal((n, 3)), "N"), (1, rng.standard_normal((n, 2)), "N")],
               [(0, rng.standard_normal((n, 3)), "T"), (1, rng.standard_normal(n), "T")]]
     reference = [solve_many(h) for h in halves]
@@ -683,17 +683,17 @@ def test_concurrent_slices_survive_a_wrong_density_estimate():
 
     omega2, S_r, S_l = _random_modal_problem(skew=0.05)
     w2_max = (2 * np.pi * 25.0) ** 2
-    R_r, _, _ = modal._row_basis(S_r, modal.RANK_RTOL)
-    R_l, _, _ = modal._row_basis(S_l, modal.RANK_RTOL, rank=R_r.shape[0])
+    R_r, _, _ = constraint.row_basis(S_r, modal.RANK_RTOL)
+    R_l, _, _ = constraint.row_basis(S_l, modal.RANK_RTOL, rank=R_r.shape[0])
     scale = float(omega2.max())
     lines = []
-    band = eigen.sliced_spectrum(modal._bordered_factor(omega2, R_r, R_l), omega2.size, w2_max, scale,
+    band = eigen.sliced_spectrum(bandsolve.BorderedFactor(omega2, R_r, R_l), omega2.size, w2_max, scale,
                                  slice_modes=60, tol=1e-11, lam_start=-0.01 * w2_max, concurrent=4,
                                  counting=lambda lam: 0.0 if lam < 0.8 * w2_max else float(omega2.size),
                                  progress=lines.append)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        wd, _, _, _ = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wd, _, _, _ = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
     assert band.health["overlap_mismatch"] == 0 and band.health["rounds"] >= 3
     assert band.eigenvalues.size == wd.size
     el = wd > 0
@@ -704,11 +704,11 @@ def test_a_round_takes_the_tail_that_finishes_the_band():
     from railvib import eigen
 
     plans = [(float(i), 10) for i in range(5)]
-    assert eigen._fold_tail(plans, 4, 0.25) == plans                   # 5 <= 1.25 x 4: one round
-    assert eigen._fold_tail(plans + [(5.0, 10)], 4, 0.25) == plans[:4]  # 6 slices: 4 now, 2 later
-    assert eigen._fold_tail(plans[:3], 4, 0.25) == plans[:3]
-    assert eigen._fold_tail(plans[:2], 1, 0.25) == plans[:1]
-    assert eigen._fold_tail(plans, 4) == plans[:4]                     # the default: no folding
+    assert eigen.round_plans(plans, 4, 0.25) == plans                   # 5 <= 1.25 x 4: one round
+    assert eigen.round_plans(plans + [(5.0, 10)], 4, 0.25) == plans[:4]  # 6 slices: 4 now, 2 later
+    assert eigen.round_plans(plans[:3], 4, 0.25) == plans[:3]
+    assert eigen.round_plans(plans[:2], 1, 0.25) == plans[:1]
+    assert eigen.round_plans(plans, 4) == plans[:4]                     # the default: no folding
 
 
 def test_a_round_folds_the_tail_when_asked(monkeypatch):
@@ -717,7 +717,7 @@ def test_a_round_folds_the_tail_when_asked(monkeypatch):
     omega2, S_r, S_l = _random_modal_problem(skew=0.05)
     w2_max = (2 * np.pi * 25.0) ** 2
     (w0, Q0, L0, h0), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
-    monkeypatch.setattr(modal, "BAND_FOLD_TAIL", 0.5)
+    monkeypatch.setattr(bandsolve, "BAND_FOLD_TAIL", 0.5)
     (w1, Q1, L1, h1), _ = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4)
     assert (h0["band_solver_rounds"], h1["band_solver_rounds"]) == (3, 2)    # the last round folded in
     assert h1["band_solver_overlap_mismatch"] == 0
@@ -755,9 +755,9 @@ def test_a_slice_whose_left_run_misses_eigenvalues_is_solved_again_by_arpack(mon
     """If a slice's right and left Krylov-Schur runs disagree (here the left run is made
     to lose its three nearest eigenpairs), the round solves that slice again by ARPACK
     and the band is still the dense one."""
-    from railvib import eigen
+    from railvib.krylov import KRYLOV, krylov_schur
 
-    real = eigen._krylov_schur
+    real = krylov_schur
 
     def lossy(solve, n, sigma, k, trans, tol=1e-10, **kw):
         lam, vec = real(solve, n, sigma, k, trans, tol, **kw)
@@ -766,12 +766,12 @@ def test_a_slice_whose_left_run_misses_eigenvalues_is_solved_again_by_arpack(mon
             lam, vec = lam[keep], vec[:, keep]
         return lam, vec
 
-    monkeypatch.setitem(eigen.KRYLOV, "schur", lossy)
+    monkeypatch.setitem(KRYLOV, "schur", lossy)
     omega2, S_r, S_l = _random_modal_problem(skew=0.05)
     w2_max = (2 * np.pi * 25.0) ** 2
     (w4, Q4, L4, h4), lines = _band_both_ways(omega2, S_r, S_l, w2_max, monkeypatch, 4, "schur")
     assert any("solved again by ARPACK" in line for line in lines)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpectrumWarning)
-        wd, Qd, Ld, _ = modal._constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
+        wd, Qd, Ld, _ = reduce.constrained_modes(omega2, S_r, S_l, w2_max, modal.RANK_RTOL, method="dense")
     _assert_same_band((wd, Qd, Ld), (w4, Q4, L4))

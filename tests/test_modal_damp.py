@@ -6,7 +6,7 @@ import pytest
 import scipy.linalg as sla
 
 import assembled as A
-from railvib import irf, modal
+from railvib import irf, modal, pencil
 from railvib.h5io import StageFileError
 from railvib.modal import DampedModalSet
 
@@ -243,7 +243,7 @@ def test_add_dampers_degenerate_eigenvalues_nonsymmetric(dense_correction, monke
     are not biorthogonal, so the linked pairs are corrected (y^T (E + D) x = I): by a
     sparse solve, or by one dense solve when many entries are linked (forced here)."""
     if dense_correction:
-        monkeypatch.setattr(modal, "BIORTH_SPARSE_MAX", 0.0)
+        monkeypatch.setattr(pencil, "BIORTH_SPARSE_MAX", 0.0)
     K1, M1 = _chain(n=5, nonsym=True)
     Z = np.zeros_like(K1)
     K, M = np.block([[K1, Z], [Z, K1]]), np.block([[M1, Z], [Z, M1]])
@@ -304,7 +304,7 @@ def test_add_dampers_inverse_pencil_equals_the_direct_one(nonsym, monkeypatch):
     dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
     Cd, c = _dampers(10)
     fast = modal.add_dampers(dms, Cd, c)
-    monkeypatch.setattr(modal, "LEFT_FROM_F_MAX_COND", 0.0)
+    monkeypatch.setattr(pencil, "LEFT_FROM_F_MAX_COND", 0.0)
     dense = modal.add_dampers(dms, Cd, c)
     hf, hd = fast.attrs["health"], dense.attrs["health"]
     if nonsym:
@@ -331,19 +331,19 @@ def test_sparse_inverse_of_block_diagonal_modal_F():
     F = sp.lil_matrix((7, 7))
     F[0, 0], F[1, 1], F[1, 4], F[4, 1], F[4, 4], F[2, 2] = 2.0, 3.0, 1.0, -2.0, 5.0, -1.0
     F[3, 3], F[3, 6], F[6, 3], F[6, 6], F[5, 5] = 1.0, 2.0, 1.0, 0.5, 4.0
-    Finv = modal._sparse_inverse(F.tocsr())
+    Finv = pencil.sparse_inverse(F.tocsr())
     assert np.abs(Finv.toarray() @ F.toarray() - np.eye(7)).max() < 1e-15
     assert Finv.nnz == 11
     G = F.copy()
     G[3, 3] = 4.0                        # the block [[4, 2], [1, 0.5]] is singular
-    assert modal._sparse_inverse(G.tocsr()) is None
+    assert pencil.sparse_inverse(G.tocsr()) is None
     G = F.copy()
     G[0, 0] = 0.0
-    assert modal._sparse_inverse(G.tocsr()) is None
+    assert pencil.sparse_inverse(G.tocsr()) is None
     G = F.copy()
     G[2, 5] = 1.0                        # states 0, 2 and 5 in one block of 3
     G[5, 0] = 1.0
-    assert modal._sparse_inverse(G.tocsr()) is None
+    assert pencil.sparse_inverse(G.tocsr()) is None
 
 
 @pytest.mark.parametrize("sym", [True, False])
@@ -355,15 +355,15 @@ def test_geev_many_in_worker_processes_equals_one_at_a_time(sym, tmp_path):
     mats = [rng.standard_normal((n, n)) for n in (40, 33, 21)]
     if sym:
         mats = [a + a.T for a in mats]
-    ref = [modal._geev(np.asfortranarray(a.copy()), sym) for a in mats]
+    ref = [pencil.geev(np.asfortranarray(a.copy()), sym) for a in mats]
     shared = []
     for a in mats:
-        G = modal._shared_empty(a.shape)
+        G = pencil.shared_empty(a.shape)
         G[...] = a
         shared.append(G)
-    out = modal._geev_many(shared, sym, workers=2, spill_dir=str(tmp_path))
+    out = pencil.geev_many(shared, sym, workers=2, spill_dir=str(tmp_path))
     assert shared == [] and len(out) == 3
-    assert isinstance(out[1], modal._SpilledEig) and len(list(tmp_path.iterdir())) == (1 if sym else 2)
+    assert isinstance(out[1], pencil.SpilledEig) and len(list(tmp_path.iterdir())) == (1 if sym else 2)
     out[1] = out[1].load()
     assert list(tmp_path.iterdir()) == []                 # the files are removed once read
     for a, (wr, wi, vl, vr), (wr0, wi0, vl0, vr0) in zip(mats, out, ref):
@@ -374,17 +374,17 @@ def test_geev_many_in_worker_processes_equals_one_at_a_time(sym, tmp_path):
             assert np.abs(np.abs(vl) - np.abs(vl0)).max() < 1e-9
         lam = wr + 1j * wi
         idx = np.flatnonzero(lam.imag >= 0)
-        X = modal._complex_eigvecs(lam, vr, idx)
+        X = pencil.complex_eigvecs(lam, vr, idx)
         assert np.abs(a @ X - X * lam[idx]).max() < 1e-12 * abs(a).max() * a.shape[0]
 
 
 def test_geev_many_refuses_private_memory_for_workers():
     mats = [np.asfortranarray(np.eye(3)), np.asfortranarray(np.eye(3))]
     with pytest.raises(ValueError, match="needs F-ordered matrices in shared memory"):
-        modal._geev_many(mats, False, workers=2, spill_dir=".")
-    mats = [modal._shared_empty((3, 3)), modal._shared_empty((3, 3))]
+        pencil.geev_many(mats, False, workers=2, spill_dir=".")
+    mats = [pencil.shared_empty((3, 3)), pencil.shared_empty((3, 3))]
     with pytest.raises(ValueError, match="needs an existing spill_dir; got None"):
-        modal._geev_many(mats, False, workers=2)
+        pencil.geev_many(mats, False, workers=2)
 
 
 def test_geev_many_reports_a_failed_worker(monkeypatch, tmp_path):
@@ -392,21 +392,21 @@ def test_geev_many_reports_a_failed_worker(monkeypatch, tmp_path):
     import os
 
     parent = os.getpid()
-    real = modal._geev
+    real = pencil.geev
 
     def fails_in_child(G, sym):
         if os.getpid() != parent:
             raise np.linalg.LinAlgError("dgeev failed (info = 3)")
         return real(G, sym)
 
-    monkeypatch.setattr(modal, "_geev", fails_in_child)
+    monkeypatch.setattr(pencil, "geev", fails_in_child)
     mats = []
     for n in (10, 12):
-        G = modal._shared_empty((n, n))
+        G = pencil.shared_empty((n, n))
         G[...] = np.random.default_rng(n).standard_normal((n, n))
         mats.append(G)
     with pytest.raises(np.linalg.LinAlgError, match="dgeev of size 12 failed in its worker process"):
-        modal._geev_many(mats, False, workers=2, spill_dir=str(tmp_path))
+        pencil.geev_many(mats, False, workers=2, spill_dir=str(tmp_path))
 
 
 # --------------------------------------------------------------------------- HDF5, bad input

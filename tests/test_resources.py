@@ -173,3 +173,23 @@ def test_dry_runs_plan_every_heavy_job_with_its_request(tmp_path):
                                              "boundary_damp_ground", "track_modes", "couple_track", "irf", "response"}
         for rule, res in jobs:
             assert re.search(r"\bmem_mb=\d+", res) and re.search(r"\bruntime=\d+", res), (rule, res)
+
+
+DEFAULT_L3 = "L25x20.15x3_h1x1x0.375_E150000000_nu0.3_rho2000_f67.09_c0_sbp4_held"
+SOFT_EMBANKMENT_DOFS = rvres.track_dofs(20.15, 0.2, 3.0 * (7.0 + 17.4) / 4, 0.5)
+# Peaks (GB) measured on the default preset: the tracks in benchmarks/README.md (the
+# embankment track, 2026-12-22: time -v 2.32 GB, sampled 2.13), the rest with
+# `python benchmarks/job_peaks.py -- snakemake -c2 study_youngs_modulus` (2026-12-22).
+DEFAULT_MEASURED = [
+    ("track_modes, reference track", lambda: rvres.track_modes(47492), 1.10),
+    ("track_modes, soft embankment", lambda: rvres.track_modes(SOFT_EMBANKMENT_DOFS, embankment=True), 2.32),
+    ("rail_flexibility, reference track", lambda: rvres.rail_flexibility(47492), 1.80),
+    ("rail_flexibility, soft embankment", lambda: rvres.rail_flexibility(SOFT_EMBANKMENT_DOFS, embankment=True), 1.86),
+    ("layer_eigen, 3 m held SBP layer", lambda: rvres.layer_eigen(_spec(DEFAULT_L3)), 0.79),
+]
+
+
+@pytest.mark.parametrize("name, make, peak_gb", DEFAULT_MEASURED, ids=[m[0] for m in DEFAULT_MEASURED])
+def test_default_requests_bound_the_measured_peaks(name, make, peak_gb):
+    req = make()
+    assert peak_gb <= req.mem_mb / 1000 <= 2.0 * peak_gb, (name, req)

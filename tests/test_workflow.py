@@ -89,7 +89,7 @@ def test_youngs_modulus_study_reuses_layer_eigen(workdir):
 def test_library_change_reruns_its_stages(workdir):
     """A code change reruns the stages importing the module; a comment or docstring
     edit (railvib.codehash) reruns nothing."""
-    lib = workdir / "railvib" / "modal.py"
+    lib = workdir / "railvib" / "bandsolve.py"
     original = lib.read_text()
     assert '"""The constrained band by spectrum slicing' in original
     try:
