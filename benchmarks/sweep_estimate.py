@@ -1,9 +1,10 @@
 """Wall time of a whole sweep on N cluster nodes, from the jobs' declared run times.
 
-    python benchmarks/sweep_estimate.py --configfile config/thesis.yaml
+    python benchmarks/sweep_estimate.py --configfile config/thesis.yaml [--target all]
 
-Runs ``snakemake -n`` on every Chapter 7/8 study table (the trench aside: refused by
-design), reads each planned job's rule and ``runtime`` (minutes, railvib.resources),
+Runs ``snakemake -n`` from nothing on the targets (default: every Chapter 7/8 study
+table, the trench aside, refused by design; ``all``: every study of the thesis the chain
+can build, with the validations and the mesh study), reads each planned job's rule and ``runtime`` (minutes, railvib.resources),
 and takes the job's estimated wall time as runtime / RUNTIME_MARGIN (the request
 without its margin; jobs at the 10-min floor are counted at their floor / margin, an
 upper bound). Prints per rule the jobs, their summed and largest estimate, then for N
@@ -64,8 +65,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--configfile", action="append", default=[], help="config overlay(s), e.g. config/thesis.yaml")
     ap.add_argument("--nodes", default="1,2,4,8,16,32", help="node counts to print")
+    ap.add_argument("--target", action="append", help="target(s) instead of the Chapter 7/8 study tables")
     args = ap.parse_args(argv)
-    jobs = planned_jobs(args.configfile, [f"results/studies/{s}/indicators.csv" for s in STUDIES])
+    jobs = planned_jobs(args.configfile, args.target or [f"results/studies/{s}/indicators.csv" for s in STUDIES])
     per = defaultdict(list)
     for rule, t in jobs:
         per[rule].append(t / RUNTIME_MARGIN)
