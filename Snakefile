@@ -23,6 +23,7 @@ include: "workflow/rules/track.smk"
 include: "workflow/rules/response.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/surface.smk"
+include: "workflow/rules/figures.smk"
 
 
 rule all:

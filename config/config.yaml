@@ -47,6 +47,7 @@
 #   indicators          Sec. 2.5 KB_F, PPV, VdB, VDV settings
 #   trains              filled from railvib/data/trains.yaml (another stage)
 #   reference           Sec. 7.1 the reference case, as selections of the tables above
+#   validation          Ch. 6 the validation sites' measured records (user-supplied CSVs)
 #   studies             <study>: {section, figures, description, [reference_case],
 #                         [detail_receivers_m], [cases_from],
 #                         cases: {<case_label>: <overrides of `reference`>}}
@@ -621,6 +622,23 @@ reference:
   under_sleeper_pad: null             # tracks.under_sleeper_pads.<name> (Table 8-1); null = none
   under_ballast_mat: null             # tracks.under_ballast_mats.<name> (Table 8-2); null = none
   trench: null                        # trenches.<name> (Sec. 8.3); null = none
+
+# Chapter 6: the measured records of the validation sites (studies validation_<site>).
+# They are not public; a user who has them names them here and every validation figure
+# overlays them, with the difference in dB at each measured distance
+# (results/validation/<study>_difference.csv and the figures' CSVs). `measured`: a CSV
+# path, a list of paths (every case of the site) or a mapping case -> path(s). Two
+# layouts (railvib/figures.py), told apart by the header:
+#   time history: time_s,z_9m_m_s,z_11m_m_s,...   (s; velocity in m/s per
+#                 <direction>_<distance>m column, x horizontal, y longitudinal, z vertical)
+#   levels:       distance_m,direction,ppv_m_s,kbfmax_m_s,vdb_db,rms_m_s (any subset;
+#                 an empty cell: not measured)
+# null: the figures draw the prediction only.
+validation:
+  leuze_2012:                         # Sec. 6.1: Connolly and Kouroussis' at-grade record [52]
+    measured: null
+  mevergnies_2005:                    # Sec. 6.2: Kouroussis' records as presented in [26]
+    measured: null                    # e.g. {thalys_300_km_h: m300.csv, thalys_285_km_h: levels285.csv}
 
 # Studies of Chapters 4, 6, 7 and 8. `cases` maps a case label (a Snakemake
 # wildcard) to its overrides of `reference`; `reference_case` names the case that

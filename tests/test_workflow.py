@@ -12,6 +12,7 @@ workflow, then checks with dry runs that
   beta, and the planned DAG has one damp_ground/boundary_damp_ground job per beta
   (dry runs of the default config only, no stage runs).
 """
+import json
 import re
 import shutil
 import subprocess
@@ -157,6 +158,82 @@ def test_study_youngs_modulus_end_to_end(workdir):
     assert level("softer") > level("stiffest")
     res = _run(workdir, "-n", "--", "study_youngs_modulus")
     assert "Nothing to be done" in res.stdout + res.stderr
+
+
+def _figure_targets(wd, *studies):
+    sys.path.insert(0, str(REPO))
+    from railvib import config as rvconfig, figlist
+
+    cfg = rvconfig.deep_merge(rvconfig.load_config(wd / "config" / "config.yaml"),
+                              yaml.safe_load((wd / "tiny.yaml").read_text()))
+    return [f for s in studies for fig in figlist.study_figures(cfg, s) for f in figlist.figure_files(fig)]
+
+
+def test_figures_and_report(workdir):
+    """Issue 21 items 2 and 6 on the tiny ground: the unevenness study's figures (Figs.
+    7-13, 7-16 and the three-direction figures at its detail receiver) as PNG, PDF and
+    CSV; then `snakemake --report` holds every figure of the targets run (these and the
+    Young's modulus study's distance figures), each with its caption, the preset and
+    band, and the stages' run times."""
+    figs = _figure_targets(workdir, "rail_unevenness")
+    assert any("fig7-13" in f for f in figs) and any("fig7-16" in f for f in figs), figs
+    _run(workdir, "-c2", "--", *figs)
+    for f in figs:
+        assert (workdir / f).stat().st_size > (1000 if not f.endswith(".csv") else 100), f
+    csv = (workdir / "results" / "figures" / "fig7-16_spectrum_11m.csv").read_text().splitlines()
+    assert csv[0] == "series,direction,kind,freq_hz,value" and {r.split(",")[0] for r in csv[1:]} == \
+        {"Class 1", "Class 3", "Class 6"}
+    targets = figs + ["study_youngs_modulus"]
+    _run(workdir, "-c2", "--", *targets)
+    _run(workdir, "-c1", "--report", "report.html", "--", *targets)   # -c: solver_threads reads the cores
+    html = (workdir / "report.html").read_text()
+    pngs = [Path(f).name for f in figs if f.endswith(".png")] + ["fig7-27_kbfmax_distance.png",
+                                                               "fig7-28_ppv_distance.png"]
+    missing = [p for p in pngs if p not in html]
+    assert not missing, f"figures not in the report: {missing}"
+    assert "reproduces thesis Figure 7-16" in html and "reproduces thesis Figure 7-13" in html
+    assert "studies.rail_unevenness" in html and "preset" in html and "30 Hz" in html   # tiny band
+    spec = json.loads(re.search(r"var runtimes_spec = (\{.*?\});\s*$", html, re.M).group(1))
+    runtimes = {v["rule"]: v["runtime"] for v in spec["data"]["values"]}     # the stages' run times, s
+    assert {"layer_eigen", "fix_ground", "track_modes", "response", "plot_figure"} <= set(runtimes), runtimes
+    assert all(t >= 0 for t in runtimes.values()) and runtimes["layer_eigen"] > 0, runtimes
+
+
+@pytest.mark.slow
+def test_validation_sites_trends(workdir):
+    """Issue 21 item 7 on the tiny ground: at both Chapter 6 sites the vertical levels fall
+    from the nearest to the farthest receiver, and at Mevergnies the 285 km/h passage is
+    below the 300 km/h one; the validation figures and the (empty) difference tables are
+    made."""
+    figs = _figure_targets(workdir, "validation_leuze_2012", "validation_mevergnies_2005")
+    diffs = [f"results/validation/{s}_difference.csv" for s in ("validation_leuze_2012",
+                                                                 "validation_mevergnies_2005")]
+    _run(workdir, "-c2", "--", *figs, *diffs)
+    for f in figs:
+        assert (workdir / f).stat().st_size > 100, f
+    for d in diffs:
+        assert (workdir / d).read_text().splitlines() == [
+            "case,distance_m,direction,quantity,predicted,measured,difference_db"]
+
+    def table(study):
+        lines = (workdir / "results" / "studies" / study / "indicators.csv").read_text().splitlines()
+        return [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
+
+    def z(rows, case, key):
+        pts = sorted((float(r["distance_m"]), float(r[key])) for r in rows
+                     if r["case"] == case and r["direction"] == "z")
+        return [v for _, v in pts]
+
+    for study, case in (("validation_leuze_2012", "thalys_299_km_h"), ("validation_mevergnies_2005",
+                                                                       "thalys_300_km_h"),
+                        ("validation_mevergnies_2005", "thalys_285_km_h")):
+        rows = table(study)
+        for key in ("ppv_m_s", "kbfmax_m_s", "vdb_db"):
+            lv = z(rows, case, key)
+            assert lv[0] > lv[-1], (study, case, key, lv)
+    rows = table("validation_mevergnies_2005")
+    for key in ("ppv_m_s", "kbfmax_m_s"):
+        assert sum(z(rows, "thalys_285_km_h", key)) < sum(z(rows, "thalys_300_km_h", key)), key
 
 
 # ------------------------------------------------------------------ plans of the default config (dry runs only)

@@ -298,6 +298,28 @@ $defs:
       under_ballast_mat: {$ref: "#/$defs/nullable_label", description: "a key of tracks.under_ballast_mats (Table 8-2) or null"}
       trench: {$ref: "#/$defs/nullable_label", description: "a key of trenches (Sec. 8.3) or null"}
 
+  measured_paths:
+    oneOf:
+      - {type: "null"}
+      - {type: string, minLength: 1}
+      - {type: array, items: {type: string, minLength: 1}}
+    description: a CSV file of measurements, or a list of them (layouts in railvib/figures.py)
+
+  validation_site:
+    type: object
+    additionalProperties: false
+    properties:
+      measured:
+        description: >
+          the site's measured records: a path or a list of paths (every case of the site), or a
+          mapping case -> path or list (time history: time_s,<direction>_<distance>m_m_s,...;
+          levels: distance_m,direction,[ppv_m_s],[kbfmax_m_s],[vdb_db],[rms_m_s]); null: none
+        oneOf:
+          - {$ref: "#/$defs/measured_paths"}
+          - type: object
+            propertyNames: {$ref: "#/$defs/label"}
+            additionalProperties: {$ref: "#/$defs/measured_paths"}
+
   study:
     type: object
     additionalProperties: false
@@ -654,6 +676,14 @@ properties:
     required: [train, speed_km_h, unevenness_class, soil, soil_scale, soil_set, track,
                rail_profile, rail_pad, sleeper_spacing_m, substructure, embankment,
                under_sleeper_pad, under_ballast_mat, trench]
+
+  validation:
+    type: object
+    additionalProperties: false
+    description: Chapter 6 validation sites (validation_<site> studies) and their measured records
+    properties:
+      leuze_2012: {$ref: "#/$defs/validation_site"}
+      mevergnies_2005: {$ref: "#/$defs/validation_site"}
 
   studies:
     type: object
