@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from railvib.config import deep_merge
 
-__all__ = ["MeasuredError", "measured_files", "DIRECTION_NAMES", "QUANTITIES", "case_labels", "figure_files", "study_figures", "validation_site",
+__all__ = ["MeasuredError", "measured_files", "DIRECTION_NAMES", "QUANTITIES", "case_labels", "figure_files", "study_figures", "study_files", "validation_site",
            "VALIDATION_STUDIES"]
 
 DIRECTION_NAMES = {"x": "horizontal (lateral)", "y": "longitudinal", "z": "vertical"}
@@ -260,3 +260,13 @@ def study_figures(cfg, study: str) -> list[dict]:
 def figure_files(fig: dict) -> list[str]:
     """The PNG, PDF and CSV of one figure of :func:`study_figures`."""
     return [f"results/figures/{fig['stem']}.{ext}" for ext in _EXTS]
+
+
+def study_files(cfg, study: str) -> list[str]:
+    """Every file the figure rules make for a study: the PNG, PDF and CSV of each of its
+    :func:`study_figures`, and a validation study's difference table
+    (``results/validation/<study>_difference.csv``)."""
+    out = [p for f in study_figures(cfg, study) for p in figure_files(f)]
+    if validation_site(study):
+        out.append(f"results/validation/{study}_difference.csv")
+    return out

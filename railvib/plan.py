@@ -47,6 +47,7 @@ import math
 from typing import Mapping
 
 from railvib import config as rvconfig
+from railvib import figlist as rvfiglist
 from railvib import naming
 from railvib import studies as rvstudies
 from railvib import trenchplan
@@ -564,7 +565,8 @@ class Plan:
         return None
 
     def study_files(self, study: str) -> list:
-        """Files the study's target makes: its figures (PNG and PDF) and its table."""
+        """Files the study's target makes: its distance figures (PNG and PDF), the figures of
+        railvib.figlist (PNG, PDF, CSV; a validation study's difference table) and its table."""
         if study == "mesh_size":
             table = "results/studies/mesh_size/table.csv"
         elif study not in self.cfg["studies"]:
@@ -572,8 +574,8 @@ class Plan:
         else:
             table = f"results/studies/{study}/indicators.csv"
         figs = [f"results/figures/{stem}.{ext}" for stem in rvstudies.figure_stems(study) for ext in ("png", "pdf")]
-        return figs + [table]
+        return figs + rvfiglist.study_files(self.cfg, study) + [table]
 
     def figure_files(self, study: str) -> list:
-        """The figure files (PNG and PDF) of a study's target."""
+        """The figure files (PNG, PDF and CSV) of a study's target."""
         return [f for f in self.study_files(study) if f.startswith("results/figures/")]

@@ -214,7 +214,11 @@ def test_study_files(plan):
         "results/studies/youngs_modulus/indicators.csv"]
     assert plan.study_files("reference")[0] == "results/figures/fig7-2_kbfmax_distance.png"   # 7-2 is KB_F,max
     assert plan.study_files("mesh_size")[-1] == "results/studies/mesh_size/table.csv"
-    assert plan.figure_files("validation_leuze_2012") == []
+    leuze = plan.study_files("validation_leuze_2012")    # the figures of railvib.figlist (issue 21 item 2)
+    assert "results/figures/fig6-2_velocity_9m.png" in leuze and "results/figures/fig6-11_rms_distance_x.csv" in leuze
+    assert "results/validation/validation_leuze_2012_difference.csv" in leuze
+    assert plan.figure_files("validation_leuze_2012") == [f for f in leuze if f.startswith("results/figures/")]
+    assert len(plan.figure_files("validation_leuze_2012")) == 3 * 16
     assert list(rvplan.mesh_study_layers(plan.cfg)) == ["1", "1.25", "1.6", "2"]
 
 

@@ -28,9 +28,9 @@ def measured_inputs(study, case=None):
 
 
 def response_file(study, case):
-    """The response stage file of a study case (results/response/<run>.h5)."""
-    run_indicator_file(study, case)  # refuses a case the chain cannot build (trench)
-    return f"results/response/{RUN_OF_CASE[(study, case)]}.h5"
+    """The response stage file of a study case (results/response/<run>.h5); refuses a case
+    the chain cannot build (trench)."""
+    return run_indicator_file(study, case).replace("_indicators.csv", ".h5")
 
 
 def figure_cases(fig):
@@ -55,7 +55,7 @@ def figure_profiles(wc):
     fig = FIGURE_SPECS[wc.figure]
     if fig["kind"] != "profiles":
         return None
-    runs = {c: run_entry(RUN_OF_CASE[(fig["study"], c)]) for c in figure_cases(fig)}
+    runs = {c: run_entry(PLAN.run_of_case[(fig["study"], c)]) for c in figure_cases(fig)}
     return dict(runs={c: r["unevenness"] for c, r in runs.items()},
                 y_max_m=max(r["speed_m_s"] * r["time"]["duration_s"] for r in runs.values()))
 
@@ -103,10 +103,8 @@ def figure_category(wc):
 
 
 def figures_of(study):
-    """Every file the figure rules of this file make for a study: each figure's PNG,
-    PDF and CSV (railvib.figlist), and a validation study's difference table. The
-    distance figures of studies.smk (plot_<study>) are not included."""
-    out = [p for f in rvfigs.study_figures(config, study) for p in rvfigs.figure_files(f)]
-    if rvfigs.validation_site(study):
-        out.append(f"results/validation/{study}_difference.csv")
-    return out
+    """Every file the figure rules of figures.smk make for a study (railvib.figlist): each
+    figure's PNG, PDF and CSV, and a validation study's difference table. The plan's
+    study files (its target, `figures`, `all`) include them; the distance figures of
+    studies.smk (plot_<study>) are not among them."""
+    return rvfigs.study_files(config, study)

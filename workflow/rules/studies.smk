@@ -98,6 +98,7 @@ for _study in [s for s in config["studies"] if rvstudies.study(s).distance_figur
             n_rows=3 * len(config["receivers"]["distances_m"]) * len(study_cases_of(_study)),
             title=lambda wc, _s=_study: config["studies"][_s].get("description", _s),  # data, not a template
             figures=list(rvstudies.study(_study).distance_figures),
+            labels=lambda wc, _s=_study: rvfigs.case_labels(config, _s),  # legends as the thesis names the cases
             code=STAGE_CODE["plot_study_distance"],
         conda:
             "../envs/railvib.yaml"

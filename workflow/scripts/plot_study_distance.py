@@ -9,8 +9,9 @@ log = setup_logging(sm.log[0])
 start_stage(sm.input, sm.output, sm.params.expect, sm.rule)
 rows = read_rows(sm.input.table, sm.params.n_rows, rebuild="study_indicators")
 kb, ppv = sm.params.figures[:2]
-save_figure(distance_figure(rows, "kbfmax_m_s", title=f"Figure {kb}: {sm.params.title}"),
+labels = dict(sm.params.labels)
+save_figure(distance_figure(rows, "kbfmax_m_s", title=f"Figure {kb}: {sm.params.title}", labels=labels),
             sm.output.kb_png, sm.output.kb_pdf)
-save_figure(distance_figure(rows, "ppv_m_s", title=f"Figure {ppv}: {sm.params.title}"),
+save_figure(distance_figure(rows, "ppv_m_s", title=f"Figure {ppv}: {sm.params.title}", labels=labels),
             sm.output.ppv_png, sm.output.ppv_pdf)
 log.info("figures %s and %s drawn from %d rows", kb, ppv, len(rows))
