@@ -198,3 +198,20 @@ def test_one_style_for_every_figure():
     fig = plotting.levels_figure({"a": (np.array([5.0, 7.0]), np.array([1.0, 0.5]))}, ylabel="PPV (mm/s)",
                                  title="Figure text with $ signs", thesis="6-18")
     assert fig.axes[0].get_title().startswith("Figure 6-18: ") and fig.axes[0].xaxis.get_label_text().endswith("(m)")
+
+
+def test_measured_config_entry_is_checked(cfg):
+    import copy
+
+    schema = figlist.__file__.replace("railvib/figlist.py", "workflow/schemas/config.schema.yaml")
+    ok = copy.deepcopy(cfg)
+    ok["validation"]["mevergnies_2005"]["measured"] = {"thalys_300_km_h": "a.csv", "thalys_285_km_h": ["b.csv"]}
+    rvconfig.validate_config(ok, schema)
+    bad = copy.deepcopy(cfg)
+    bad["validation"]["leuze_2012"]["measured"] = 3
+    with pytest.raises(rvconfig.ConfigError, match=r"validation\.leuze_2012\.measured = 3"):
+        rvconfig.validate_config(bad, schema)
+    bad = copy.deepcopy(cfg)
+    bad["validation"]["ath"] = {}
+    with pytest.raises(rvconfig.ConfigError, match=r"validation: unknown key\(s\) 'ath'"):
+        rvconfig.validate_config(bad, schema)

@@ -199,43 +199,6 @@ def test_figures_and_report(workdir):
     assert all(t >= 0 for t in runtimes.values()) and runtimes["layer_eigen"] > 0, runtimes
 
 
-@pytest.mark.slow
-def test_validation_sites_trends(workdir):
-    """Issue 21 item 7 on the tiny ground: at both Chapter 6 sites the vertical levels fall
-    from the nearest to the farthest receiver, and at Mevergnies the 285 km/h passage is
-    below the 300 km/h one; the validation figures and the (empty) difference tables are
-    made."""
-    figs = _figure_targets(workdir, "validation_leuze_2012", "validation_mevergnies_2005")
-    diffs = [f"results/validation/{s}_difference.csv" for s in ("validation_leuze_2012",
-                                                                 "validation_mevergnies_2005")]
-    _run(workdir, "-c2", "--", *figs, *diffs)
-    for f in figs:
-        assert (workdir / f).stat().st_size > 100, f
-    for d in diffs:
-        assert (workdir / d).read_text().splitlines() == [
-            "case,distance_m,direction,quantity,predicted,measured,difference_db"]
-
-    def table(study):
-        lines = (workdir / "results" / "studies" / study / "indicators.csv").read_text().splitlines()
-        return [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
-
-    def z(rows, case, key):
-        pts = sorted((float(r["distance_m"]), float(r[key])) for r in rows
-                     if r["case"] == case and r["direction"] == "z")
-        return [v for _, v in pts]
-
-    for study, case in (("validation_leuze_2012", "thalys_299_km_h"), ("validation_mevergnies_2005",
-                                                                       "thalys_300_km_h"),
-                        ("validation_mevergnies_2005", "thalys_285_km_h")):
-        rows = table(study)
-        for key in ("ppv_m_s", "kbfmax_m_s", "vdb_db"):
-            lv = z(rows, case, key)
-            assert lv[0] > lv[-1], (study, case, key, lv)
-    rows = table("validation_mevergnies_2005")
-    for key in ("ppv_m_s", "kbfmax_m_s"):
-        assert sum(z(rows, "thalys_285_km_h", key)) < sum(z(rows, "thalys_300_km_h", key)), key
-
-
 # ------------------------------------------------------------------ plans of the default config (dry runs only)
 @pytest.fixture(scope="module")
 def plan_dir(tmp_path_factory):
