@@ -454,6 +454,16 @@ class SpilledEig:
         return out
 
 
+#: The largest dense eigenproblem measured: both absorbing-boundary classes of the thesis
+#: ground at once, one thread each, right and left vectors, the larger of size 11,392 in
+#: 1,116 s (benchmarks/README.md, 2026-12-21): the log's estimate of a dgeev's duration.
+GEEV_SIZE_THESIS, GEEV_SECONDS_THESIS = 11392, 1116.0
+
+
+def _fmt_minutes(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 600 else f"{seconds / 60:.0f} min"
+
+
 def geev_many(Gs: list, sym: bool, workers: int = 1, say=lambda line: None, spill_dir: str | None = None) -> list:
     """:func:`geev` of each matrix of ``Gs``, ``workers`` at a time.
 
@@ -477,6 +487,10 @@ def geev_many(Gs: list, sym: bool, workers: int = 1, say=lambda line: None, spil
     while Gs:
         wave = [Gs.pop(0) for _ in range(min(max(workers, 1), len(Gs)))]
         t0 = time.perf_counter()
+        m_max = max(G.shape[0] for G in wave)
+        say(f"  dgeev of size {', '.join(str(G.shape[0]) for G in wave)} started: expected about "
+            f"{_fmt_minutes(GEEV_SECONDS_THESIS * (m_max / GEEV_SIZE_THESIS) ** 3)} (one thread each; the "
+            f"thesis run's {GEEV_SECONDS_THESIS:.0f} s at {GEEV_SIZE_THESIS}, scaled as size^3)")
         if len(wave) == 1:
             out.append(geev(wave[0], sym))
             say(f"  dgeev of size {wave[0].shape[0]} ({'right' if sym else 'right and left'} vectors): "

@@ -336,11 +336,14 @@ def damp_track(modes: float, dofs: float) -> Request:
 
 def couple_track(ground_modes: float, track_modes: float, chain: float, threads: int = 2) -> Request:
     """``couple_track``: dense real state-space matrices of both parts
-    (n = 2 x (ground + track) modes) and the coupled eigenproblem of about that size.
-    Peak 14 x n^2 doubles plus the ground's complex shapes; the constant is the default
-    preset's measured peak (README "Resources"); at thesis size (n about 24,000) it is
-    an extrapolation, not a measurement. Run time ~ n^3 from the dense eigen-solver's
-    rate at the absorbing boundary (11,346 modes, 2 x 11,300 state: 1459 s)."""
+    (n = 2 x (ground + track) modes) and the coupled eigenproblem of about that size
+    (railvib.damped.couple_damped: E_a, F_a, E_a^-1 F_a, the block-diagonal E and F, the
+    null-space bases, the projected pencil, dgeev's copy and its right and left vectors,
+    about 14 n x n arrays at once, counted from the code), plus the ground's complex
+    shapes. Not measured at thesis size (n about 24,000: about 70 GB); on the default
+    preset (n about 600) the request is the 1 GB floor. Run time ~ n^3 from the dense
+    eigen-solver's rate at the absorbing boundary (2 x 11,300 state: 1459 s), x 4 (one pencil of
+    size n, not two classes at once): (n / (2 x 11,346))^3 x 4."""
     n = 2.0 * (float(ground_modes) + float(track_modes))
     peak = BASE_GB + 14.0 * n * n * 8 / GB + shapes_gb(ground_modes, chain, complex_=True)
     minutes = 1.0 + 1459.0 / 60 * (n / (2 * 11346.0)) ** 3 * 4

@@ -64,3 +64,13 @@ def test_enriched_layer_classes_report_elapsed_and_left():
     done = [ln for ln in lines if "classes done" in ln]
     assert len(done) == 8 and done[-1].startswith("8 of 8 classes done") and "elapsed, about" in done[-1]
     enriched_layer_modes((6.0, 5.0, 2.0), (0.5, 0.5, 0.4), 1.0e8, 0.3, 2000.0, 60.0, constraint_spacing_m=1.0)
+
+
+def test_a_dense_eigenproblem_says_how_long_it_should_take():
+    from railvib import pencil
+
+    lines = []
+    G = np.random.default_rng(0).standard_normal((40, 40))
+    pencil.geev_many([np.asfortranarray(G)], sym=False, say=lines.append)
+    assert lines[0].startswith("  dgeev of size 40 started: expected about 0 s") and "size^3" in lines[0]
+    assert lines[1].startswith("  dgeev of size 40 (right and left vectors): ")
