@@ -207,9 +207,9 @@ def ground_sizes(layers: list, mesh: dict, held: bool) -> dict:
     held : bool
         Held layers (every-point coupling, fixing adds no rows).
 
-    Returns stacked (layer modes), layer_gb (their shapes), chain (DOFs kept on the
-    surface, far side and bottom), fixed (estimated modes to f_fix), coupled (to
-    f_couple) and sides (:func:`shape_sides`).
+    Returns stacked (layer modes), rows (constraint rows), layer_gb (their shapes),
+    chain (DOFs kept on the surface, far side and bottom), fixed (estimated modes to
+    f_fix), coupled (to f_couple) and sides (:func:`shape_sides`).
     """
     per = [layer_sizes(s) for s in layers]
     nx, ny = cells(mesh["size_x_m"], mesh["spacing_m"]), cells(mesh["size_y_m"], mesh["spacing_m"])
@@ -225,7 +225,19 @@ def ground_sizes(layers: list, mesh: dict, held: bool) -> dict:
             total += weyl_modes(float(mesh["size_x_m"]) * float(mesh["size_y_m"]) * t, f, c_p, c_s)
         return GROUND_WEYL_FACTOR.get(scheme, 2.0) * total
 
-    return dict(stacked=sum(p["modes"] for p in per),
+    # constraint rows: three per interface point of each interface (every grid point of a
+    # held ground, else the lattice), plus the fixing rows of a lattice ground (three
+    # per lattice point of the y ends, u_x on the symmetry plane): thesis 1.95 m lattice
+    # 2,211 + 668 (recorded 2,240 + 900), default held ground 3,276 (recorded 3,106)
+    lx, ly = float(mesh["size_x_m"]), float(mesh["size_y_m"])
+    depth = sum(m[0] for m in mesh["materials"])
+    s = None if held else (layers[0].get("constraint_spacing_m") or None)
+    if s is None:
+        rows = 3.0 * (nx + 1) * (ny + 1) * (len(layers) - 1)
+    else:
+        rows = (3.0 * (lx / s + 1) * (ly / s + 1) * (len(layers) - 1)
+                + 3.0 * 2 * (lx / s + 1) * (depth / s + 1) + (ly / s + 1) * (depth / s + 1))
+    return dict(stacked=sum(p["modes"] for p in per), rows=rows,
                 layer_gb=sum(shapes_gb(p["modes"], p["kept"], p["sides"]) for p in per),
                 chain=chain, fixed=count(mesh["f_fix_hz"]), coupled=count(mesh["f_couple_hz"]),
                 sides=shape_sides(scheme))
@@ -233,17 +245,22 @@ def ground_sizes(layers: list, mesh: dict, held: bool) -> dict:
 
 def couple_or_fix_ground(layers: list, mesh: dict, held: bool, rule: str, threads: int = 2) -> Request:
     """``couple_ground`` and ``fix_ground`` on the layers: the layers' shapes read on the
-    rows and DOFs used and the band solved by class, about 1.07 x the layers' shapes
-    (right and left). Thesis (W-AFDA, 1.95 m lattice, 46,788 stacked modes, 17.64 GB of
-    layer shapes): fixing 18.87 GB PSS in 25.6 min, coupling 18.51 GB in 21.6 min
-    (2026-12-21). Run time ~ stacked modes x modes kept: 1533 s / (46,788 x 11,346) =
-    2.9e-6 s. ``fix_ground`` of held layers reads only the coupled ground (no rows):
-    like ``damp_ground``."""
+    rows and DOFs used (0.91 x their shapes), and per mirror class (half the stacked
+    modes, half the rows) the dense constraint rows and the Krylov bases of 16
+    concurrent slices of 200 eigenvalues (1.5 k + 20 vectors each: railvib.bandsolve).
+    Fitted on the thesis fixing (W-AFDA, 1.95 m lattice, 46,788 stacked modes, 17.64 GB
+    of layer shapes, 3,140 rows: 18.87 GB PSS in 25.6 min; the coupling 18.51 GB in
+    21.6 min, 2026-12-21) and checked on the default held coupling (12,852 modes, 3,106
+    rows). Run time ~ stacked modes x modes kept: 1533 s / (46,788 x 11,346) = 2.9e-6 s.
+    ``fix_ground`` of held layers reads only the coupled ground (no rows): like
+    ``damp_ground``."""
     g = ground_sizes(layers, mesh, held)
     if rule == "fix_ground" and held:
         return damp_ground(g["coupled"], g["chain"], g["sides"])
     kept = g["coupled"] if rule == "couple_ground" else g["fixed"]
-    peak = BASE_GB + 1.07 * g["layer_gb"]
+    n_class, r_class = g["stacked"] / 2, g["rows"] / 2
+    krylov = 16 * (1.5 * 200 + 20) * n_class * 8 * g["sides"] / GB
+    peak = BASE_GB + 0.91 * g["layer_gb"] + krylov + r_class * n_class * 8 * g["sides"] / GB
     minutes = 1.0 + 2.9e-6 * g["stacked"] * kept / 60
     return request(peak, minutes, threads)
 
