@@ -1,0 +1,161 @@
+"""Reuse is the point (Sec. 5.7, issue 21 item 5): what each study reruns once the
+reference case is complete.
+
+Runs ``snakemake -c2 study_reference`` on the tiny test config (tests/data/tiny.yaml,
+3 s passages), then dry-runs the target of every study (``snakemake -n study_<name>``)
+and checks that it plans exactly the rules of :data:`REUSE` (the README's reuse table is
+this table, with the job counts these dry runs print):
+
+* train type, speed, unevenness: the response only (and its indicators, the study
+  table and figures);
+* ground damping: from ``damp_ground`` (the fixed ground is shared);
+* Young's modulus and density: from the scaling of the fixed ground (``scale_ground``;
+  one family, fixed once from its softest member);
+* Poisson's ratio: from the layer eigen-analysis (a new nu is a new base analysis);
+* track variants: the track and the coupling (the ground is shared);
+* validation sites: everything (their own soils and track);
+* mesh study: its own layer analyses;
+* trench: layer 1 and the ground chain (an expected failure while the trench ground
+  is not built and its target is refused).
+"""
+import re
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+pytestmark = [pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed"),
+              pytest.mark.slow]
+CONFIGS = ("config/config.yaml", "tiny.yaml", "short.yaml")
+
+_TAIL = {"response", "indicators", "study_indicators"}                   # every Ch. 6-8 study's last steps
+_COUPLING = {"couple_track", "irf"} | _TAIL
+_DAMPED = {"damp_ground", "boundary_damp_ground"} | _COUPLING
+_TRACK = {"track_modes", "damp_track", "rail_flexibility"} | _COUPLING
+_GROUND = {"layer_eigen", "scale_layer", "fix_ground"} | _DAMPED
+
+#: study -> (what the README says it reruns, the rules its dry run plans; its plot rule aside)
+REUSE = {
+    "reference": ("nothing", set()),
+    "vehicle_type": ("the response only", _TAIL),
+    "vehicle_speed": ("the response only", _TAIL),
+    "rail_unevenness": ("the response only", _TAIL),
+    "damping_ratio": ("from damp_ground", _DAMPED),
+    "youngs_modulus": ("from the scaling (scale_ground)", {"scale_ground"} | _DAMPED),
+    "density": ("from the scaling (scale_ground)", {"scale_ground"} | _DAMPED),
+    "poisson_ratio": ("from the layer eigen-analysis", _GROUND),
+    "rail_profile": ("the track and the coupling", _TRACK),
+    "rail_pad_stiffness": ("the track and the coupling", _TRACK),
+    "sleeper_spacing": ("the track and the coupling", _TRACK),
+    "track_stiffness": ("the track and the coupling", _TRACK),
+    "embankment": ("the track and the coupling", _TRACK),
+    "under_sleeper_pad": ("the track and the coupling", _TRACK),
+    "under_ballast_mat": ("the track and the coupling", _TRACK),
+    "validation_leuze_2012": ("everything (own soil and track)", _GROUND | _TRACK),
+    "validation_mevergnies_2005": ("everything (own soil and track)", _GROUND | _TRACK),
+    "mesh_size": ("its own layer analyses", {"layer_eigen", "plot_mesh_study"}),
+    "trench": ("layer 1 and the ground chain", {"scale_layer", "fix_ground"} | _DAMPED),
+}
+
+
+#: the rules in chain order, as the README's table lists them
+CHAIN = ("layer_eigen", "scale_layer", "couple_ground", "fix_ground", "scale_ground", "damp_ground",
+         "boundary_damp_ground", "track_modes", "damp_track", "rail_flexibility", "couple_track", "irf", "response",
+         "indicators", "study_indicators", "plot_mesh_study")
+
+
+def _snakemake(workdir: Path, *args, timeout=1800, check=True):
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", *CONFIGS, *args]
+    res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
+    if check and res.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
+    return res
+
+
+def _jobs(text: str) -> dict:
+    """Job counts from the 'Job stats' table of a dry run."""
+    out = {}
+    block = text.split("Job stats:")[-1] if "Job stats:" in text else ""
+    for line in block.splitlines():
+        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        if m and m.group(1) != "total":
+            out[m.group(1)] = int(m.group(2))
+    return out
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory):
+    """{study: (returncode, {rule: jobs}, output)} of each study target's dry run after
+    the reference case ran."""
+    sys.path.insert(0, str(REPO))
+    from railvib import studies as rvstudies
+
+    wd = tmp_path_factory.mktemp("reuse")
+    for name in ("Snakefile", "workflow", "config", "railvib"):
+        src = REPO / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
+    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    (wd / "short.yaml").write_text(yaml.safe_dump({"time": {"step_s": 5.0e-4, "duration_s": 3.0}}))
+    _snakemake(wd, "-c2", "--", "study_reference")
+
+    def dry(study):
+        res = _snakemake(wd, "-n", "--", rvstudies.study(study).target, check=False)
+        return study, (res.returncode, _jobs(res.stdout), res.stdout + res.stderr)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return dict(pool.map(dry, rvstudies.STUDY_NAMES))
+
+
+def test_every_study_is_in_the_table():
+    sys.path.insert(0, str(REPO))
+    from railvib import studies as rvstudies
+
+    assert set(REUSE) == set(rvstudies.STUDY_NAMES)
+
+
+@pytest.mark.parametrize("study", sorted(REUSE))
+def test_a_study_plans_only_what_it_changes(plans, study):
+    sys.path.insert(0, str(REPO))
+    from railvib import studies as rvstudies
+
+    code, jobs, text = plans[study]
+    if study == "trench" and code != 0 and "target study_trench is refused" in text:
+        pytest.xfail("the trench ground (Sec. 8.3) is not built yet: study_trench is refused")
+    assert code == 0, text[-3000:]
+    s = rvstudies.study(study)
+    target = {s.target}
+    plot = {f"plot_{study}"} if s.distance_figures else set()
+    if study == "reference":
+        assert "Nothing to be done" in text, text[-2000:]
+        return
+    assert set(jobs) == REUSE[study][1] | plot | target, (study, jobs)
+
+
+def test_the_readme_table_is_this_table(plans):
+    """The README's reuse table names, for each study, what REUSE says and the job counts
+    measured here (in chain order; the study's plot and target rule, one job each, aside).
+    The README gives the default config's jobs, whose held layers are fixed from their
+    coupled ground: with its couple_ground jobs left out they are the tiny ground's."""
+    sys.path.insert(0, str(REPO))
+    from railvib import studies as rvstudies
+
+    text = (REPO / "README.md").read_text()
+    rows = {}
+    for line in text.splitlines():
+        m = re.match(r"^\| `(\w+)` \| ([^|]+) \| ([^|]+) \|$", line)
+        if m:
+            rows[m.group(1)] = (m.group(2).strip(), m.group(3).strip())
+    for study, (says, _) in REUSE.items():
+        target = rvstudies.study(study).target
+        assert target in rows, target
+        assert rows[target][0] == says, (target, rows[target])
+        code, jobs, _ = plans[study]
+        if code == 0 and jobs:
+            measured = ", ".join(f"{r} {jobs[r]}" for r in CHAIN if r in jobs)
+            readme = ", ".join(j for j in rows[target][1].split(", ") if not j.startswith("couple_ground "))
+            assert readme == measured, (target, rows[target][1], measured)
