@@ -3,8 +3,9 @@ reference case is complete.
 
 Runs ``snakemake -c2 study_reference`` on the tiny test config (tests/data/tiny.yaml,
 3 s passages), then dry-runs the target of every study (``snakemake -n study_<name>``)
-and checks that it plans exactly the rules of :data:`REUSE` (the README's reuse table is
-this table, with the job counts these dry runs print):
+and checks that it plans exactly the rules of :data:`REUSE` besides the rules that draw
+its figures (the README's reuse table is this table, with the job counts these dry runs
+print):
 
 * train type, speed, unevenness: the response only (and its indicators, the study
   table and figures);
@@ -15,8 +16,9 @@ this table, with the job counts these dry runs print):
 * track variants: the track and the coupling (the ground is shared);
 * validation sites: everything (their own soils and track);
 * mesh study: its own layer analyses;
-* trench: layer 1 and the ground chain (an expected failure while the trench ground
-  is not built and its target is refused).
+* trench: the ground chain, layer 1 as two blocks, every case on the trench study's
+  lateral grid (an expected failure on the tiny config, whose W-AFDA lattice layers
+  cannot make the trench blocks: its target is refused).
 """
 import re
 import shutil
@@ -58,15 +60,17 @@ REUSE = {
     "under_ballast_mat": ("the track and the coupling", _TRACK),
     "validation_leuze_2012": ("everything (own soil and track)", _GROUND | _TRACK),
     "validation_mevergnies_2005": ("everything (own soil and track)", _GROUND | _TRACK),
-    "mesh_size": ("its own layer analyses", {"layer_eigen", "plot_mesh_study"}),
-    "trench": ("layer 1 and the ground chain", {"scale_layer", "fix_ground"} | _DAMPED),
+    "mesh_size": ("its own layer analyses", {"layer_eigen"}),
+    "trench": ("the ground chain, layer 1 as two blocks (every case on the trench grid)", _GROUND),
 }
 
 
 #: the rules in chain order, as the README's table lists them
 CHAIN = ("layer_eigen", "scale_layer", "couple_ground", "fix_ground", "scale_ground", "damp_ground",
          "boundary_damp_ground", "track_modes", "damp_track", "rail_flexibility", "couple_track", "irf", "response",
-         "indicators", "study_indicators", "plot_mesh_study")
+         "indicators", "study_indicators")
+#: the rules that draw a study's figures and tables from its results (not in the table)
+FIGURE_RULES = ("plot_mesh_study", "plot_figure", "validation_difference")
 
 
 def _snakemake(workdir: Path, *args, timeout=1800, check=True):
@@ -125,20 +129,19 @@ def test_a_study_plans_only_what_it_changes(plans, study):
 
     code, jobs, text = plans[study]
     if study == "trench" and code != 0 and "target study_trench is refused" in text:
-        pytest.xfail("the trench ground (Sec. 8.3) is not built yet: study_trench is refused")
+        pytest.xfail("the tiny config cannot build the trench ground (Sec. 8.3): study_trench is refused")
     assert code == 0, text[-3000:]
     s = rvstudies.study(study)
-    target = {s.target}
-    plot = {f"plot_{study}"} if s.distance_figures else set()
     if study == "reference":
         assert "Nothing to be done" in text, text[-2000:]
         return
-    assert set(jobs) == REUSE[study][1] | plot | target, (study, jobs)
+    figures = {r for r in jobs if r in FIGURE_RULES or r == f"plot_{study}"}
+    assert set(jobs) - figures - {s.target} == REUSE[study][1], (study, jobs)
 
 
 def test_the_readme_table_is_this_table(plans):
     """The README's reuse table names, for each study, what REUSE says and the job counts
-    measured here (in chain order; the study's plot and target rule, one job each, aside).
+    measured here (in chain order; the figure rules and the target aside).
     The README gives the default config's jobs, whose held layers are fixed from their
     coupled ground: with its couple_ground jobs left out they are the tiny ground's."""
     sys.path.insert(0, str(REPO))
