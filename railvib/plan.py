@@ -295,11 +295,11 @@ class Plan:
         trench_studies = self.trench_studies()
         for (study, case), cc in self.cases.items():
             soil = cc["soil"]
-            layers = [_layer_tuple(l) for l in soil["layers"]]
+            layers = [_layer_tuple(layer) for layer in soil["layers"]]
             trench = cc.get("trench")
             edges = list(trenchplan.trench_edges(trench["centre_distance_m"], trench["width_m"])) if trench else None
             hx = float(gm.get("trench_spacing_x_m", h)) if study in trench_studies else h
-            betas = {float(l.get("rayleigh_beta_s", 0.0)) for l in soil["layers"]}
+            betas = {float(layer.get("rayleigh_beta_s", 0.0)) for layer in soil["layers"]}
             if len(betas) > 1:
                 raise PlanError(f"studies.{study}.cases.{case}: layers with different rayleigh_beta_s "
                                 f"{sorted(betas)} need non-proportional damping, which the ground chain does "

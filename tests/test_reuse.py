@@ -29,11 +29,12 @@ from pathlib import Path
 
 import pytest
 import yaml
+from test_study_cases import CONFIGS, _snakemake   # tiny ground, 3 s passages
+from test_workflow import _jobs
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = [pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed"),
               pytest.mark.slow]
-CONFIGS = ("config/config.yaml", "tiny.yaml", "short.yaml")
 
 _TAIL = {"response", "indicators", "study_indicators"}                   # every Ch. 6-8 study's last steps
 _COUPLING = {"couple_track", "irf"} | _TAIL
@@ -73,25 +74,6 @@ CHAIN = ("layer_eigen", "scale_layer", "couple_ground", "fix_ground", "scale_gro
 FIGURE_RULES = ("plot_mesh_study", "plot_figure", "validation_difference")
 
 
-def _snakemake(workdir: Path, *args, timeout=1800, check=True):
-    cmd = [sys.executable, "-m", "snakemake", "--configfile", *CONFIGS, *args]
-    res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
-    if check and res.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
-    return res
-
-
-def _jobs(text: str) -> dict:
-    """Job counts from the 'Job stats' table of a dry run."""
-    out = {}
-    block = text.split("Job stats:")[-1] if "Job stats:" in text else ""
-    for line in block.splitlines():
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if m and m.group(1) != "total":
-            out[m.group(1)] = int(m.group(2))
-    return out
-
-
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
     """{study: (returncode, {rule: jobs}, output)} of each study target's dry run after
@@ -108,7 +90,8 @@ def plans(tmp_path_factory):
     _snakemake(wd, "-c2", "--", "study_reference")
 
     def dry(study):
-        res = _snakemake(wd, "-n", "--", rvstudies.study(study).target, check=False)
+        res = subprocess.run([sys.executable, "-m", "snakemake", "--configfile", *CONFIGS, "-n", "--",
+                              rvstudies.study(study).target], cwd=wd, capture_output=True, text=True, timeout=1800)
         return study, (res.returncode, _jobs(res.stdout), res.stdout + res.stderr)
 
     with ThreadPoolExecutor(max_workers=2) as pool:
