@@ -8,7 +8,6 @@ at each DOF, p(j) = sum_r (t^T M phi_r) psi_r[j] over the rigid modes (right phi
 psi), on surface and interior DOFs (1 everywhere for a conservative discretisation).
 """
 import numpy as np
-import scipy.sparse as sp
 
 from railvib import fdgrid
 from railvib.soil import grid_band

@@ -22,7 +22,6 @@ Appends one JSON line per stage to benchmarks/results.jsonl.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import threading
@@ -95,7 +94,8 @@ def _run_sampled(cmd: list[str]) -> tuple[int, float, float, float]:
 
 def _targets(rule: str) -> list[str]:
     """Outputs of ``rule``'s jobs in the DAG of ground_reference (a dry run, --summary)."""
-    out = subprocess.run(["snakemake", "ground_reference", "--summary", "--cores", "2", "--configfile", "config/thesis.yaml"],
+    out = subprocess.run(["snakemake", "ground_reference", "--summary", "--cores", "2",
+                          "--configfile", "config/thesis.yaml"],
                          cwd=REPO, capture_output=True, text=True, check=True).stdout
     rows = [line.split("\t") for line in out.splitlines()[1:] if line.strip()]
     return sorted(r[0] for r in rows if len(r) > 2 and r[2] == rule)

@@ -50,11 +50,12 @@ def main() -> None:
             print(f"\n{study}: no table ({table})")
             continue
         rows = summary(table)
-        print(f"\n{study}\n\n| case | mean PPV | mean KB_F,max | PPV {rows[0]['near_m']:g} m | PPV {rows[0]['far_m']:g} m "
-              f"| contact_loss_flag | contact loss | peak / static |\n|---|---|---|---|---|---|---|---|")
+        print(f"\n{study}\n\n| case | mean PPV | mean KB_F,max | PPV {rows[0]['near_m']:g} m "
+              f"| PPV {rows[0]['far_m']:g} m | contact_loss_flag | contact loss | peak / static |\n"
+              "|---|---|---|---|---|---|---|---|")
         for r in rows:
-            print(f"| {r['case']} | {r['ppv_mean']:.2f} | {r['kb_mean']:.2f} | {r['ppv_near']:.2f} | {r['ppv_far']:.2f} "
-                  f"| {r['flag']} | {r['loss']:.2g} | {r['peak']:.2f} |")
+            print(f"| {r['case']} | {r['ppv_mean']:.2f} | {r['kb_mean']:.2f} | {r['ppv_near']:.2f} "
+                  f"| {r['ppv_far']:.2f} | {r['flag']} | {r['loss']:.2g} | {r['peak']:.2f} |")
 
 
 if __name__ == "__main__":

@@ -123,6 +123,7 @@ class Grid:
 
     @property
     def size(self) -> tuple:
+        """Block size (L_x, L_y, L_z) in m."""
         return tuple(n * h for n, h in zip(self.cells, self.spacing))
 
     def field_shape(self, comp: int) -> tuple:
@@ -133,6 +134,7 @@ class Grid:
 
     @property
     def ndof(self) -> int:
+        """Number of displacement DOFs of the three staggered fields."""
         return sum(math.prod(self.field_shape(c)) for c in range(3))
 
     def offsets(self) -> np.ndarray:

@@ -29,7 +29,6 @@ The modal operations themselves (couple, fix, damp, add_dampers) live in
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np

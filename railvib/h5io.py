@@ -245,6 +245,7 @@ def open_stage(path: str | os.PathLike, kind: str | tuple[str, ...] | None) -> h
 
 
 def read_json_attr(h5: h5py.File, name: str) -> dict:
+    """The JSON attribute ``name`` of ``h5`` as a dict (``{}`` if absent)."""
     raw = h5.attrs.get(name, "{}")
     return json.loads(raw if isinstance(raw, str) else raw.decode())
 

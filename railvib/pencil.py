@@ -540,7 +540,8 @@ def pencil_vectors(E2, F, sym: bool, eig: list, Finv=None, w_max: float | None =
     """The eigenvalues and normalised state vectors of :func:`pencil_modes` from
     ``eig = [wr, wi, vl, vr]`` (:func:`geev`) of ``G = E2^-1 F`` or, if ``Finv``
     (``F^-1``, sparse, from :func:`pencil_matrix`) is given, of ``H = F^-1 E2``
-    (eigenvalues ``mu = 1 / lambda``: a pair's ``Im mu > 0`` entry gives ``lambda = 1 / conj(mu)`` with the conjugate vectors).
+    (eigenvalues ``mu = 1 / lambda``: a pair's ``Im mu > 0`` entry gives
+    ``lambda = 1 / conj(mu)`` with the conjugate vectors).
     The list is emptied, so that ``vl`` and ``vr`` (1 GB each at the thesis size) are
     freed as they are used."""
     health = {}

@@ -197,9 +197,11 @@ class Response:
 
     @property
     def sampling_rate_hz(self) -> float:
+        """Samples per second of ``time_s``, Hz."""
         return 1.0 / float(self.time_s[1] - self.time_s[0])
 
     def save(self, path) -> None:
+        """Write to HDF5 atomically (kind ``"Response"``)."""
         from railvib import h5io
 
         with h5io.atomic_h5(path) as h5:
@@ -210,6 +212,7 @@ class Response:
 
     @classmethod
     def load(cls, path) -> "Response":
+        """Read a Response written by :meth:`save` (StageFileError for a bad file)."""
         from railvib import h5io
 
         with h5io.open_stage(path, "Response") as h5:
@@ -723,8 +726,8 @@ def check_health(health: dict, limits, *, case: str, repeat_health: dict | None 
     if max(d_loss, d_ppv) > lim["max_confirm_change"]:
         raise RuntimeError(
             f"response {case}: {told}; and the passage does not converge: at {repeat_health['substeps']} instead of "
-            f"{health['substeps']} sub-steps the contact-loss fraction on the model changes by {100 * d_loss:.3g} % and the "
-            f"receivers' mean vertical PPV by {100 * d_ppv:.3g} % (limit response_health.max_confirm_change = "
+            f"{health['substeps']} sub-steps the contact-loss fraction on the model changes by {100 * d_loss:.3g} % "
+            f"and the receivers' mean vertical PPV by {100 * d_ppv:.3g} % (limit response_health.max_confirm_change = "
             f"{100 * lim['max_confirm_change']:g} %); {what}")
     log.warning("response %s: %s. Resolved contact loss: the same at %d sub-steps (contact-loss fraction on the "
                 "model %.2g %%, "
@@ -771,5 +774,6 @@ def direct_convolution(kernel: np.ndarray, force: np.ndarray) -> np.ndarray:
     n_out, n_in, n_t = kernel.shape
     out = np.zeros((n_out, n_t))
     for n in range(n_t):
-        out[:, n] = np.einsum("ijk,jk->i", kernel[:, :, n::-1], force[:, :n + 1]) if n else kernel[:, :, 0] @ force[:, 0]
+        out[:, n] = (np.einsum("ijk,jk->i", kernel[:, :, n::-1], force[:, :n + 1]) if n
+                     else kernel[:, :, 0] @ force[:, 0])
     return out

@@ -2,7 +2,8 @@
 
 Columns (SI units in the names): ``distance_m`` (the configured receiver distance from
 the track centre; the ground DOF used is the nearest surface DOF of each component, the
-FD grid being staggered: its x is in the response file's ``receiver_xy_m``), ``direction`` (x lateral, y along the track, z vertical), ``ppv_m_s``
+FD grid being staggered: its x is in the response file's ``receiver_xy_m``), ``direction``
+(x lateral, y along the track, z vertical), ``ppv_m_s``
 (peak particle velocity), ``kbfmax_m_s`` (DIN 4150-2 KB_F,max, the maximum of the
 running RMS of the KB-weighted velocity, tau 0.125 s), ``vdb_db`` (velocity level re
 the configured v_ref, maximum running RMS over averaging_s). Velocities are low-pass
@@ -203,5 +204,6 @@ def read_rows(path, n_rows: int | None = None, rebuild: str = "indicators") -> l
             r["contact_loss_flag"] = int(r["contact_loss_flag"])
         out.append(r)
     if n_rows is not None and len(out) != n_rows:
-        raise TableError(f"{path}: {len(out)} rows, expected {n_rows} (receivers x directions{', x cases' if tuple(header) == STUDY_COLUMNS else ''}){hint}")
+        cases = ", x cases" if tuple(header) == STUDY_COLUMNS else ""
+        raise TableError(f"{path}: {len(out)} rows, expected {n_rows} (receivers x directions{cases}){hint}")
     return out

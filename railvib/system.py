@@ -180,6 +180,7 @@ class ModalIRF:
         return 2.0 * np.real(p @ e)
 
     def save(self, path) -> None:
+        """Write to HDF5 atomically (kind ``"ModalIRF"``)."""
         from railvib import h5io
 
         with h5io.atomic_h5(path) as h5:
@@ -192,6 +193,7 @@ class ModalIRF:
 
     @classmethod
     def load(cls, path) -> "ModalIRF":
+        """Read a ModalIRF written by :meth:`save` (StageFileError for a bad file)."""
         from railvib import h5io
 
         names = ("eigenvalues", "rail_u", "rail_w", "rail_y_m", "receiver_u", "receiver_xy_m")

@@ -184,6 +184,7 @@ class AxleModel:
 
     @property
     def total_mass_kg(self) -> float:
+        """Sum of the car-body, bogie and wheel masses, kg."""
         return self.car_body_mass_kg + self.bogie_mass_kg + self.wheel_mass_kg
 
     @property
@@ -325,6 +326,7 @@ class Train:
 
     @property
     def n_axles(self) -> int:
+        """Number of axles."""
         return self.axle_positions_m.size
 
     @property

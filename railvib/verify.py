@@ -47,6 +47,7 @@ def expectation(stage: str, kind: str | tuple, section: Any, code: str | None) -
 
 
 def rebuild_hint(path, stage: str) -> str:
+    """The commands that rebuild the stage file ``path`` of rule ``stage``."""
     return (f"rebuild it: `snakemake --forcerun {stage} <target>` (all {stage} jobs of the target), "
             f"or `snakemake --force {path}` (this file only; the later stages rerun after it)")
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import assembled as A
-from railvib import axle_loads, contact, modal, response, unevenness, vehicle
+from railvib import axle_loads, modal, response, unevenness, vehicle
 from railvib.system import ModalIRF
 
 K_H = 1.153e11
@@ -22,12 +22,6 @@ TRAINS = ("thalys", "eurostar", "ice", "freight", "tram")
 TOLERANCE_DB = 1.0
 """Largest band-level difference allowed between the time-domain passage and the
 moving-irregularity model (one-third octave bands 4-31.5 Hz, linear range)."""
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
 
 
 def _beam_track(n_el=100, length=0.5, support=2.0e7, beta=2.0e-4, f_max_hz=None):

@@ -39,12 +39,6 @@ K_H = 1.153e11          # N/m^1.5, the config's Hertz constant
 STEP_S = 5e-4           # the thesis' time step
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 def _track(n_bays=20, bay_m=0.6, el_per_bay=3, EI=6.4e6, rhoA=60.0, k_pad=1.5e8, c_pad=2.0e4, m_sleeper=150.0,
            k_ballast=5.0e7, c_ballast=5.0e4):
     """(K, M, C) of a half track: UIC 60-like rail (EI N m^2, rhoA kg/m) in beam elements of
@@ -209,7 +203,8 @@ def _passage(irf, train, speed_m_s, run_in_m, r_raw, y_end_m=None, **kw):
     y_end_m = irf.rail_y_m[-1] + 1.0 if y_end_m is None else y_end_m
     duration = (y_end_m + run_in_m + train.axle_positions_m[-1]) / speed_m_s
     res = response.simulate(irf, train, speed_m_s=speed_m_s, step_s=STEP_S, duration_s=duration, k_h=K_H,
-                            unevenness=np.vectorize(r_raw, otypes=[float]), run_in_m=run_in_m, rail_residual=irf.rail_residual, **kw)
+                            unevenness=np.vectorize(r_raw, otypes=[float]), run_in_m=run_in_m,
+                            rail_residual=irf.rail_residual, **kw)
     return res, duration
 
 

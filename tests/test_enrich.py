@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from threadpoolctl import threadpool_limits
 
 from railvib import fdgrid, ground, modal, soil
 from railvib.enrich import enriched_layer_modes, load_points
@@ -25,12 +24,6 @@ F_MAX = 80.0           # layer band, Hz
 F_CUT = 64.0           # fixing / coupling keeps modes below this (band margin 1.25)
 CS = 1.0               # constraint lattice spacing, m
 N_CMP = 10             # lowest constrained modes compared
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1):
-        yield
 
 
 def _direct_constrained(k, m, c_full, n_modes, n_rigid=0, sigma=-(2 * math.pi * 1.0) ** 2):

@@ -80,12 +80,14 @@ def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
     # the same displacement/force pairing: sum_r phi_r psi_r^T over the elastic,
     # non-degenerate modes is independent of each mode's scaling
     f = small_block.freq_hz
-    iso = np.flatnonzero((f > 0) & (np.abs(np.diff(np.r_[0, f])) > 1e-6 * f) & (np.abs(np.diff(np.r_[f, np.inf])) > 1e-6 * f))
+    iso = np.flatnonzero((f > 0) & (np.abs(np.diff(np.r_[0, f])) > 1e-6 * f)
+                         & (np.abs(np.diff(np.r_[f, np.inf])) > 1e-6 * f))
     for other in (full, sliced):
         for r in iso[:10]:
             np.testing.assert_allclose(np.outer(other.shapes[:, r], other.left[:, r]),
                                        np.outer(small_block.shapes[:, r], small_block.left[:, r]),
-                                       atol=1e-8 * np.abs(np.outer(small_block.shapes[:, r], small_block.left[:, r])).max())
+                                       atol=1e-8 * np.abs(np.outer(small_block.shapes[:, r],
+                                                                   small_block.left[:, r])).max())
 
 
 def test_classes_in_worker_processes_equal_the_sequential_solve(small_block):

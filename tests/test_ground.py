@@ -30,19 +30,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 from scipy.signal import hilbert
-from threadpoolctl import threadpool_limits
 
 from railvib import eigen, fdgrid, ground, irf, mirror, modal
 from railvib.modal import SpectrumWarning
 from railvib.soil import face_operator, layer_modes
 
 E, NU, RHO = 200e6, 0.3, 2000.0
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1):
-        yield
 
 
 def _freq(w2):

@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
 
 import scipy.linalg as sla
 
@@ -33,12 +32,6 @@ from railvib.soil import held_dofs, layer_modes
 E, NU, RHO = 150e6, 0.25, 2000.0
 LX, LY, T, NZ, H = 4.0, 4.0, 1.0, 8, 0.5
 F_LAYER, F_KEEP = 140.0, 105.0
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1):
-        yield
 
 
 def _layers(spacing, n_layers=2, faces=("face_z0", "face_z1")):

@@ -9,12 +9,6 @@ from railvib import irf, modal
 from railvib.modalset import ModalSet
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 T = np.linspace(0.0, 2.0, 401)
 
 

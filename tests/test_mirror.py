@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
-from threadpoolctl import threadpool_limits
 
 from railvib import ground, irf, mirror, modal
 from railvib.soil import layer_modes
@@ -21,12 +20,6 @@ E, NU, RHO = 200e6, 0.3, 2000.0
 SIZE_XY = (2.4, 3.2)             # plan, m
 SPACING = (0.4, 0.4, 0.2)        # m
 LATTICE_M = 0.8                  # constraint lattice, m: about half the face DOFs
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1):
-        yield
 
 
 def _points():

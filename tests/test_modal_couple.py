@@ -14,12 +14,6 @@ from railvib.modal import SpectrumWarning, TruncationWarning
 from railvib.modalset import ModalSet
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 TOL = 1e-8
 
 

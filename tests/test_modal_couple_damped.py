@@ -8,12 +8,6 @@ import assembled as A
 from railvib import irf, modal
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 def _parts(nonsym: bool):
     rng = np.random.default_rng(11)
     masses = rng.uniform(1.0, 3.0, 9)

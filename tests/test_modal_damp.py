@@ -11,12 +11,6 @@ from railvib.h5io import StageFileError
 from railvib.modal import DampedModalSet
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 TOL = 1e-9
 FREQS = np.array([0.37, 2.9, 7.3, 15.1])
 
@@ -256,7 +250,8 @@ def test_add_dampers_degenerate_eigenvalues_nonsymmetric(dense_correction, monke
     assert np.abs(lam[::2] - lam[1::2]).max() < 1e-8 * np.abs(lam).max()     # every eigenvalue double
     C = 0.1 * M + 0.002 * K + 30.0 * Cd.T @ Cd
     h = res.attrs["health"]
-    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"], h["biorth_linked_entries"])
+    print("degenerate non-symmetric", h["orthogonality_error"], h["eigenvalue_condition_max"],
+          h["biorth_linked_entries"])
     assert h["orthogonality_error"] < 1e-10 and 1.0 <= h["eigenvalue_condition_max"] < 1e8
     assert h["biorth_linked_entries"] > 0 and h["left_vectors_from"] == "F"   # the correction ran
     assert A.match_error(A.dms_spectrum(res), A.upper(A.companion_eigenvalues(M, C, K))) < TOL

@@ -7,12 +7,6 @@ import assembled as A
 from railvib import irf, modal
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 TOL = 1e-10
 
 

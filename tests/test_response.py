@@ -14,12 +14,6 @@ from railvib import modal, response, results, vehicle
 from railvib.system import ModalIRF
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with A.blas_threads(1):
-        yield
-
-
 def _rail_irf(n_el=40, length=0.5, support=2.0e7, beta=2e-4, extra_damper=True):
     """Damped modes of a clamped Euler-Bernoulli rail (UIC60-like) on springs to ground.
 

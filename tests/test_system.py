@@ -62,7 +62,6 @@ def test_modal_irf_matches_impulse_response(tmp_path):
     n = 12
     K = np.diag(rng.uniform(1e6, 5e6, n)) + 1e5
     K = 0.5 * (K + K.T)
-    M = np.eye(n) * 50.0
     w2, phi = np.linalg.eigh(K / 50.0)
     coords = np.column_stack([np.zeros(n), np.arange(n, dtype=float), np.zeros(n)])
     comp = np.array([2] * 6 + [0, 1, 2, 0, 1, 2])

@@ -55,7 +55,8 @@ def test_edited_file_refused_naming_the_object(tmp_path, edit, name):
     _ms().save(path)
     with h5py.File(path, "a") as h5:
         edit(h5)
-    with pytest.raises(h5io.StageFileError, match=rf"m\.h5 has been modified or damaged .*checksum of {re.escape(name)}"):
+    with pytest.raises(h5io.StageFileError,
+                       match=rf"m\.h5 has been modified or damaged .*checksum of {re.escape(name)}"):
         ModalSet.load(path)
 
 

@@ -266,7 +266,8 @@ def test_thesis_overlay_is_deep_merged_over_the_default(plan_dir):
     base = rvconfig.load_config(REPO / "config" / "config.yaml")
     overlay = rvconfig.load_config(REPO / "config" / "thesis.yaml", validate=False)
     assert seen == rvconfig.deep_merge(base, overlay)
-    assert seen["ground_mesh"]["spacing_m"] == 0.65 and seen["ground_mesh"]["size_x_m"] == base["ground_mesh"]["size_x_m"]
+    assert seen["ground_mesh"]["spacing_m"] == 0.65
+    assert seen["ground_mesh"]["size_x_m"] == base["ground_mesh"]["size_x_m"]
     assert seen["soils"] == base["soils"] and "soils" not in overlay
 
 

@@ -77,6 +77,7 @@ class SpringSet:
 
     @property
     def stiffness_matrix(self) -> sp.csr_matrix:
+        """The springs' stiffness matrix ``S^T diag(k) S`` (n_full, n_full), N/m."""
         return (self.rows.T @ sp.diags(self.k_n_m) @ self.rows).tocsr()
 
 
@@ -124,10 +125,12 @@ class TrackDofs:
 
     @property
     def n_full(self) -> int:
+        """Number of DOFs before the ties are eliminated."""
         return self.T.shape[0]
 
     @property
     def n_reduced(self) -> int:
+        """Number of independent DOFs (after the ties)."""
         return self.T.shape[1]
 
     def kept_index(self, full_dofs) -> np.ndarray:

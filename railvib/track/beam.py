@@ -131,7 +131,6 @@ def beam_matrices(y_m: np.ndarray, ei_n_m2: float, rho_a_kg_m: float, *, g_m2: f
     if np.any(lengths <= 0):
         raise ValueError("beam node positions must be strictly increasing")
     n = y.size
-    rows, cols, kv, mv = [], [], [], []
     # elements of equal length share their matrices (structured grids have few lengths)
     uniq, inv = np.unique(np.round(lengths, 12), return_inverse=True)
     mats = [element_matrices(L, ei_n_m2, rho_a_kg_m, g_m2=g_m2, rho_i_kg_m=rho_i_kg_m) for L in uniq]

@@ -59,6 +59,7 @@ def subdivide(breaks: np.ndarray, h_m: float, scale: float = 1.0) -> np.ndarray:
 
 
 def unique_sorted(values, tol: float = _TOL) -> np.ndarray:
+    """``values`` sorted, those within ``tol`` (m) of the previous one dropped."""
     v = np.sort(np.asarray(values, dtype=float))
     keep = np.concatenate([[True], np.diff(v) > tol])
     return v[keep]
@@ -101,6 +102,7 @@ class Block:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes of the block."""
         return self.p.shape[1]
 
     def face(self, which: str, part: int = 0) -> FaceGrid:
@@ -182,13 +184,16 @@ class TrackMesh:
 
     @property
     def n_solid_nodes(self) -> int:
+        """Number of solid nodes over all blocks."""
         return sum(b.n_nodes for b in self.blocks)
 
     @property
     def n_elements(self) -> int:
+        """Number of solid elements over all blocks."""
         return sum(b.t.shape[1] for b in self.blocks)
 
     def block(self, name: str) -> Block:
+        """The block named ``name``; KeyError lists the blocks."""
         for b in self.blocks:
             if b.name == name:
                 return b
@@ -196,6 +201,7 @@ class TrackMesh:
 
     @property
     def bottom_block(self) -> Block:
+        """The lowest block (the embankment if any)."""
         return self.blocks[-1]
 
 
@@ -271,7 +277,6 @@ def build_mesh(spec: TrackSpec) -> TrackMesh:
     layer_blocks = []
     top_cols_x = None
     upper_bottom_hw = None
-    off_layers = []
     specs = [(ly.name, ly.height_m, ly.top_width_m, ly.bottom_width_m, ly.material, h) for ly in stack]
     if spec.embankment is not None:
         e = spec.embankment

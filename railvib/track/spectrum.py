@@ -140,6 +140,7 @@ class Factor:
             self.fill = int(self._lu.L.nnz + self._lu.U.nnz)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        """``a^-1 b`` for a vector or block ``b``."""
         b = np.asarray(b, dtype=float)
         if self.backend == "pardiso":
             return self._s.solve(self._a, b)
@@ -150,6 +151,7 @@ class Factor:
         return x
 
     def free(self) -> None:
+        """Release the factorisation."""
         if self.backend == "pardiso":
             self._s.free_memory(everything=True)
         self._lu = None

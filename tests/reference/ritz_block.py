@@ -529,8 +529,8 @@ def _check_size(size) -> np.ndarray:
 def _check_order(order) -> tuple[int, int, int]:
     if isinstance(order, numbers.Integral) and not isinstance(order, bool):
         order = (order,) * 3
-    if not isinstance(order, (tuple, list, np.ndarray)) or len(order) != 3 or not all(isinstance(o, numbers.Integral) and not isinstance(o, bool)
-                                  for o in order):
+    if not isinstance(order, (tuple, list, np.ndarray)) or len(order) != 3 or not all(
+            isinstance(o, numbers.Integral) and not isinstance(o, bool) for o in order):
         raise ValueError(f"order must be an int or a tuple of three ints; got {order!r}")
     if min(order) < 1:
         raise ValueError(f"order must be >= 1 in every direction; got {tuple(order)!r}")

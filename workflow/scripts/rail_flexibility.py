@@ -15,8 +15,9 @@ resid = rail_residual_flexibility(modes, flex)
 j = flex.shape[0] // 2
 health = {"static_mid_m_per_n": float(flex[j, j]), "residual_mid_m_per_n": float(resid[j, j]), "n_rail": int(j * 2)}
 with h5io.atomic_h5(sm.output[0]) as h5:
-    h5io.write_header(h5, "RailFlexibility", provenance=provenance("rail_flexibility", sm.params.section, sm.params.code),
-                      health=health, units={"flexibility_m_n": "m/N", "residual_m_n": "m/N"})
+    h5io.write_header(h5, "RailFlexibility",
+                      provenance=provenance("rail_flexibility", sm.params.section, sm.params.code), health=health,
+                      units={"flexibility_m_n": "m/N", "residual_m_n": "m/N"})
     h5.create_dataset("flexibility_m_n", data=flex)
     h5.create_dataset("residual_m_n", data=resid)
 log.info("rail flexibility at mid-length: static %.3g m/N, residual for the %d kept modes %.3g m/N",
