@@ -4,7 +4,8 @@
 
 Runs ``snakemake -n`` from nothing on the targets (default: every Chapter 7/8 study
 table, the trench aside, refused by design; ``all``: every study of the thesis the chain
-can build, with the validations and the mesh study), reads each planned job's rule and ``runtime`` (minutes, railvib.resources),
+can build, with the validations and the mesh study), reads each planned job's rule and
+``runtime`` (minutes, railvib.resources),
 and takes the job's estimated wall time as runtime / RUNTIME_MARGIN (the request
 without its margin; jobs at the 10-min floor are counted at their floor / margin, an
 upper bound). Prints per rule the jobs, their summed and largest estimate, then for N

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from railvib.config import deep_merge
 
-__all__ = ["MeasuredError", "measured_files", "DIRECTION_NAMES", "QUANTITIES", "case_labels", "figure_files", "study_figures", "study_files", "validation_site",
-           "VALIDATION_STUDIES"]
+__all__ = ["MeasuredError", "measured_files", "DIRECTION_NAMES", "QUANTITIES", "case_labels", "figure_files",
+           "study_figures", "study_files", "validation_site", "VALIDATION_STUDIES"]
 
 DIRECTION_NAMES = {"x": "horizontal (lateral)", "y": "longitudinal", "z": "vertical"}
 """Thesis names of the velocity components (Figs. 6-6 ... 6-11: vertical, longitudinal,

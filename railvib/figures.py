@@ -135,6 +135,7 @@ class MeasuredRecord:
         self.time_s, self.velocity_m_s, self.levels = {}, {}, {}
 
     def trace(self, distance_m: float, direction: str):
+        """``(time_s, velocity_m_s)`` at ``distance_m`` in ``direction``, or None if not held."""
         key = (float(distance_m), direction)
         return (self.time_s[key], self.velocity_m_s[key]) if key in self.velocity_m_s else None
 
