@@ -176,6 +176,15 @@ def test_dry_runs_plan_every_heavy_job_with_its_request(tmp_path):
 
 
 DEFAULT_L3 = "L25x20.15x3_h1x1x0.375_E150000000_nu0.3_rho2000_f67.09_c0_sbp4_held"
+DEFAULT_L4 = "L25x20.15x4_h1x1x0.5_E1000000000_nu0.3_rho2000_f73.8_c0_sbp4_held"
+
+
+def _default_ground():
+    """The held reference family's softest ground (E x 0.8) on the default preset."""
+    mesh = dict(size_x_m=25.0, size_y_m=20.15, spacing_m=1.0, nz_cells_per_layer=8, fd_scheme="sbp4",
+                f_fix_hz=36.0, f_couple_hz=54.0,
+                materials=[(3.0, 1.2e8, 0.3, 2000.0), (3.0, 2.4e8, 0.3, 2000.0), (4.0, 8.0e8, 0.3, 2000.0)])
+    return [_spec(DEFAULT_L3), _spec(DEFAULT_L3), _spec(DEFAULT_L4)], mesh, True
 SOFT_EMBANKMENT_DOFS = rvres.track_dofs(20.15, 0.2, 3.0 * (7.0 + 17.4) / 4, 0.5)
 # Peaks (GB) measured on the default preset: the tracks in benchmarks/README.md (the
 # embankment track, 2026-12-22: time -v 2.32 GB, sampled 2.13), the rest with
@@ -185,7 +194,9 @@ DEFAULT_MEASURED = [
     ("track_modes, soft embankment", lambda: rvres.track_modes(SOFT_EMBANKMENT_DOFS, embankment=True), 2.32),
     ("rail_flexibility, reference track", lambda: rvres.rail_flexibility(47492), 1.80),
     ("rail_flexibility, soft embankment", lambda: rvres.rail_flexibility(SOFT_EMBANKMENT_DOFS, embankment=True), 1.86),
-    ("layer_eigen, 3 m held SBP layer", lambda: rvres.layer_eigen(_spec(DEFAULT_L3)), 0.79),
+    ("layer_eigen, 3 m held SBP layer", lambda: rvres.layer_eigen(_spec(DEFAULT_L3)), 0.81),
+    ("couple_ground, held reference family", lambda: rvres.couple_or_fix_ground(*_default_ground(), "couple_ground"),
+     1.45),
 ]
 
 
