@@ -10,12 +10,13 @@ psi), on surface and interior DOFs (1 everywhere for a conservative discretisati
 import numpy as np
 
 from railvib import fdgrid
+from railvib.material import Material
 from railvib.soil import grid_band
 
 E, NU, RHO = 150e6, 0.25, 2000.0
 for scheme in ("w-afda", "sbp4"):
     grid = fdgrid.Grid.from_size((12.0, 10.0, 8.0), (1.0, 1.0, 1.0), scheme=scheme)
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     xyz, comp = grid.coords()
     t = (comp == 2).astype(float)
     colsum = np.abs(t @ k).max() / abs(k).max()

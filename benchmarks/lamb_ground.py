@@ -32,9 +32,11 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from railvib import ground, lamb, modal, surface
-from railvib.enrich import enriched_layer_modes
+from railvib import ground, modal, surface
+from railvib.enrich import Enrichment
+from railvib.material import Material
 from railvib.naming import ENRICHED_FACES_HELD
+from railvib.soil import layer_modes
 
 E, NU, RHO = 150e6, 0.25, 2000.0
 LX, LY, H, NZ = 25.0, 20.15, 1.0, 8
@@ -53,9 +55,10 @@ def build(scheme: str, points: str, say=print):
     base = {}
     for t in sorted(set(THICK)):
         t0 = time.perf_counter()
-        base[t] = enriched_layer_modes((LX, LY, t), (H, H, t / NZ), E, NU, RHO, F_LAYER[t],
-                                       constraint_spacing_m=spacing, scheme=scheme, load_faces=faces,
-                                       progress=lambda s: None, held=held)
+        base[t] = layer_modes(size_m=(LX, LY, t), spacing_m=(H, H, t / NZ), material=Material(E, NU, RHO),
+                              f_max_hz=F_LAYER[t],
+                              enrichment=Enrichment(constraint_spacing_m=spacing, load_faces=faces), scheme=scheme,
+                              progress=lambda s: None, held=held)
         say(f"layer {t} m: {base[t].n_modes} modes, {time.perf_counter() - t0:.1f} s")
     layers, depth = [], 0.0
     for i, t in enumerate(THICK):
@@ -99,7 +102,7 @@ def compare(ab, say=print, save_to=None) -> dict:
             f"arrival {row['delay_ms']:+.2f} ms ({100 * row['arrival_error']:+.2f} % of r / V_R; "
             f"cross-correlation lag {row['xcorr_delay_ms']:+.2f} ms; largest samples "
             f"{row['peak_delay_ms']:+.1f} ms apart)")
-    vr = ground.rayleigh_wave_speed(lamb.shear_wave_speed(E, NU, RHO), NU)
+    vr = Material(E, NU, RHO).rayleigh_wave_speed_m_s
     r = np.array([row["r_m"] for row in rows])
     t_arr = np.array([row["delay_ms"] for row in rows]) * 1e-3 + r / vr
     speed = float(np.polyfit(t_arr, r, 1)[0])

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from _record import append_record
+from railvib.material import Material
 from railvib.soil import layer_modes
 
 
@@ -33,7 +34,8 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="optional HDF5 output")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    modes = layer_modes((25.0, 50.05, 3.0), (0.65, 0.65, 3.0 / 8), 150e6, 0.3, 2000.0, args.f_max,
+    modes = layer_modes(size_m=(25.0, 50.05, 3.0), spacing_m=(0.65, 0.65, 3.0 / 8),
+                        material=Material(150e6, 0.3, 2000.0), f_max_hz=args.f_max,
                         solver=dict(method=args.method, slice_modes=args.slice_modes,
                                     dense_limit=args.dense_limit, workers=args.workers),
                         progress=lambda line: print(line, flush=True))

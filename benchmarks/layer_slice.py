@@ -30,11 +30,12 @@ from threadpoolctl import threadpool_limits
 
 from _record import append_record
 from railvib import eigen, fdgrid, krylov
+from railvib.material import Material
 
 
 def _class_matrix() -> sp.csr_matrix:
     grid = fdgrid.Grid.from_size((25.0, 50.05, 3.0), (0.65, 0.65, 0.375))
-    k, m = fdgrid.system_matrices(grid, 150e6, 0.3, 2000.0)
+    k, m = fdgrid.system_matrices(grid, Material(150e6, 0.3, 2000.0))
     _, q = fdgrid.symmetry_classes(grid)[0]
     kc = (q.T @ k @ q).tocsr()
     mc = np.asarray((q.T @ sp.diags(m) @ q).diagonal()).ravel()

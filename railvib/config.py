@@ -27,7 +27,8 @@ Public API
 Cross-field checks (``validate_config``)
 ----------------------------------------
 * Mesh resolution: every layer of every soil, and of every case's modified soil,
-  must have ``h <= V_S / (ppw f_max)`` with ``V_S = sqrt(E / (2 (1 + nu) rho))``,
+  must have ``h <= V_S / (ppw f_max)`` with ``V_S = sqrt(E / (2 (1 + nu) rho))``
+  (:class:`railvib.material.Material`),
   ``h`` the larger of the in-plane grid spacing (``size / round(size / spacing)``)
   and the layer's vertical spacing (``thickness / nz_cells_per_layer``), ``f_max``
   the layer's mode cut-off (``layer_1`` for the top layer, ``other_layers`` below)
@@ -65,6 +66,7 @@ from typing import Any, Iterator, Mapping
 import jsonschema
 import yaml
 
+from railvib.material import Material
 from railvib.studies import STUDY_NAMES  # the one list of studies (standard library only)
 
 __all__ = [
@@ -85,7 +87,6 @@ __all__ = [
     "resolve_case",
     "response_health",
     "shared_tables",
-    "shear_wave_speed",
     "study_cases",
     "train_axle_positions",
     "validate_config",
@@ -250,9 +251,13 @@ def deep_merge(base: Mapping, override: Mapping) -> dict:
     return out
 
 
-def shear_wave_speed(youngs_modulus_pa: float, poisson_ratio: float, density_kg_m3: float) -> float:
-    """V_S = sqrt(mu / rho), mu = E / (2 (1 + nu)) (Eqs. 3, 5)."""
-    return math.sqrt(youngs_modulus_pa / (2.0 * (1.0 + poisson_ratio) * density_kg_m3))
+def _shear_wave_speed(entry: Mapping, where: str) -> float:
+    """V_S in m/s of the material of a config entry (:class:`railvib.material.Material`);
+    :class:`ConfigError` naming ``where`` for a material out of range."""
+    try:
+        return Material.from_mapping(entry).shear_wave_speed_m_s
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def grid_spacing(size_m: float, spacing_m: float) -> float:
@@ -592,7 +597,7 @@ def _check_ground_resolution(cfg: Mapping, soils: list[tuple[str, dict]], proble
         for i, layer in enumerate(soil["layers"]):
             fkey = "layer_1" if i == 0 else "other_layers"
             f = gm["f_max_hz"][fkey]
-            vs = shear_wave_speed(layer["youngs_modulus_pa"], layer["poisson_ratio"], layer["density_kg_m3"])
+            vs = _shear_wave_speed(layer, f"{where}.layers[{i}]")
             hz = layer["thickness_m"] / nz
             h = max(h_plane, hz)
             points = vs / (h * f)
@@ -641,7 +646,7 @@ def _check_mesh_study(cfg: Mapping, problems: list[str]) -> None:
     lx, ly, lz = ms["size_m"]
     finest = min(ms["spacings_m"])
     h = max(grid_spacing(lx, finest), grid_spacing(ly, finest), lz / nz)
-    vs = shear_wave_speed(ms["youngs_modulus_pa"], ms["poisson_ratio"], ms["density_kg_m3"])
+    vs = _shear_wave_speed(ms, "mesh_study")
     f = ms["f_max_hz"]
     if vs / (h * f) < ppw:
         problems.append(
@@ -669,7 +674,7 @@ def _check_track_resolution(cfg: Mapping, tracks: list[tuple[str, dict]], proble
                 continue
             seen.add(key)
             hp, hkey = (h_emb, "embankment_element_size_m") if part == "embankment" else (h, "element_size_m")
-            vs = shear_wave_speed(mat["youngs_modulus_pa"], mat["poisson_ratio"], mat["density_kg_m3"])
+            vs = _shear_wave_speed(mat, f"{where}.{part}")
             if vs / (hp * f) < ppw:
                 problems.append(
                     f"track_mesh.{hkey} = {hp} is too coarse for the {part} of {where} "

@@ -12,9 +12,9 @@ unit loads at the constraint points, less what the retained modes already carry.
 
 What
 ----
-:func:`enriched_layer_modes` computes the band modes exactly as
-:func:`railvib.soil.layer_modes` (same symmetry classes, same solver, bit-identical
-eigenpairs) and adds, per symmetry class:
+:func:`railvib.soil.layer_modes` with ``enrichment=Enrichment(...)`` computes the band
+modes exactly as without (same symmetry classes, same solver, bit-identical
+eigenpairs: one pipeline) and adds, per symmetry class (:meth:`LayerEnrichment.enrich_class`):
 
 1. Loads ``F = E_sel^T`` (full DOFs x n_f): ``E_sel`` are the rows of the face
    operator (:func:`railvib.soil.face_operator`) of the kept DOFs nearest to a
@@ -78,20 +78,19 @@ import logging
 import math
 import time
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from railvib import fdgrid, soil
+from railvib import soil
 from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
-from railvib.modalset import ModalSet
-from railvib.progress import eta as progress_eta
 
 log = logging.getLogger(__name__)
 
-__all__ = ["enriched_layer_modes", "load_points", "EnrichmentWarning", "RANK_RTOL", "IMAG_RTOL"]
+__all__ = ["Enrichment", "LayerEnrichment", "load_points", "EnrichmentWarning", "RANK_RTOL", "IMAG_RTOL"]
 
 #: Columns whose singular value is below RANK_RTOL * the largest are numerically dependent.
 RANK_RTOL = 1e-10
@@ -360,198 +359,115 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
     return dict(lam=lam_k, x=x, y=y, health=h)
 
 
-def _enriched_class(job) -> dict:
-    """Band modes and enrichment Ritz pairs of one symmetry class, on the kept DOFs (a job
-    of :func:`railvib.soil._run_classes`; progress lines are returned, not logged)."""
-    i, n_classes, parity, q, k, m, e_op, f_full, lam_max, shift, shift_hz, solver, complex_pairs, live = job
-    lines = []
-    emit = live or lines.append
-    tc = time.perf_counter()
-    kc, mc, band, psi_c = soil.class_band(q, k, m, lam_max, solver,
-                                          progress=lambda line: emit(f"class {i + 1}: {line}"))
-    t_band = time.perf_counter() - tc
-    near = np.abs(band.eigenvalues - shift)
-    if near.size and near.min() < 1e-6 * lam_max:
-        raise ValueError(f"shift_hz = {shift_hz} Hz coincides with a band eigenvalue "
-                         f"(class {i + 1}); choose another shift")
-    te = time.perf_counter()
-    enr = _enrich_class(q, kc, mc, band, psi_c, f_full, shift, emit, f"class {i + 1}/{n_classes}",
-                        complex_pairs)
-    symmetric = psi_c is band.right and enr["y"] is enr["x"]
-    return dict(i=i, parity=parity, n=int(q.shape[1]), lam_band=band.eigenvalues, lam_enr=enr["lam"],
-                phi=[e_op @ (q @ band.right), e_op @ (q @ enr["x"])],
-                psi=[None, None] if symmetric else [e_op @ (q @ psi_c), e_op @ (q @ enr["y"])],
-                band_health=band.health, enrichment_health=enr["health"], band_seconds=t_band,
-                enrichment_seconds=time.perf_counter() - te, lines=lines)
-
-
-def enriched_layer_modes(size, spacing, E, nu, rho, f_max, *, constraint_spacing_m: float | None,
-                         solver: dict | None = None, shift_hz: float | None = None,
-                         complex_pairs: str = "realify", progress=None, scheme: str = "w-afda",
-                         load_faces=None, held=False) -> ModalSet:
-    """Free-free layer modes <= f_max plus residual-flexibility Ritz pairs.
+@dataclass(frozen=True)
+class Enrichment:
+    """Residual-flexibility enrichment of a layer's band modes: the option
+    ``enrichment=`` of :func:`railvib.soil.layer_modes`.
 
     Parameters
     ----------
-    size, spacing, E, nu, rho, f_max, solver
-        As in :func:`railvib.soil.layer_modes`: block size (lx, ly, lz) in m, requested
-        cell sizes (hx, hy, hz) in m, Young's modulus in Pa, Poisson's ratio, density in
-        kg/m^3, band top in Hz, solver options. The symmetry split is always used;
-        with ``solver["workers"] > 1`` the classes (band and enrichment) are solved in
-        that many processes, each with one BLAS thread.
     constraint_spacing_m : float or None
         Lattice spacing in m of the enrichment load points on each face (use the
         ``constraint_spacing_m`` of the coupling / fixing that follows); None loads
         every DOF of the faces (coupling and fixing at every face point).
     load_faces : sequence of str, optional
-        The faces to load (default all six): the ones later coupled or fixed.
+        The faces to load (default all six): the ones later coupled or fixed. A held
+        layer (``held`` of :func:`railvib.soil.layer_modes`) may load only faces that are
+        not held at every component (the interfaces).
     shift_hz : float, optional
         Signed shift: ``s = sign(shift_hz) (2 pi shift_hz)^2`` in rad^2/s^2. Default
-        ``-0.1 f_max`` (see the module docstring). Must not coincide with a band
+        ``-0.1 f_max_hz`` (see the module docstring). Must not coincide with a band
         eigenvalue.
-    progress : callable(str), optional
-        Receives progress lines; defaults to logging.
-    scheme : str
-        The finite-difference scheme, as in :func:`railvib.soil.layer_modes`.
-    held : bool or mapping
-        Hold the ground's fixed ends and symmetry plane (True), or the faces of a face
-        -> components map, in the FD problem, as in :func:`railvib.soil.layer_modes`
-        (``"sbp4"`` only); load only faces that are not held (the interfaces).
+    complex_pairs : str
+        ``"realify"`` (default) or ``"drop"`` (:func:`_ritz_pairs`).
 
-    Returns
-    -------
-    ModalSet
-        On the kept face DOFs exactly as :func:`railvib.soil.layer_modes` (same
-        coords, component, groups, mass_kg). Modes ascending: the band modes
-        (identical to ``layer_modes``) and the enrichment Ritz pairs (all real,
-        positive ones; typically above ``f_max``: do not truncate them with
-        ``below(f_max)`` before coupling or fixing). Right and left shapes satisfy
-        ``left^T M right = I`` over the full grid. ``attrs["health"]`` adds
-        ``n_band``, ``n_enrichment``, ``n_load_points``, ``shift_rad2_s2``,
-        ``enrichment_max_rel_imag``, ``enrichment_biorth_error``,
-        ``band_enrichment_coupling_rel``, ``enrichment_classes`` and timings;
-        ``attrs["enrichment"]["mode_index"]`` lists the enrichment modes.
-
-    Raises
-    ------
-    ValueError
-        For bad material, f_max, spacing, shift or solver options.
+    The enriched set holds the band modes (identical to the plain ones) and the
+    enrichment Ritz pairs (all real, positive ones; typically above ``f_max_hz``: do not
+    truncate them with ``below(f_max_hz)`` before coupling or fixing). Right and left
+    shapes satisfy ``left^T M right = I`` over the full grid. ``attrs["health"]`` adds
+    ``n_band``, ``n_enrichment``, ``n_load_points``, ``shift_rad2_s2``,
+    ``enrichment_max_rel_imag``, ``enrichment_biorth_error``,
+    ``band_enrichment_coupling_rel``, ``enrichment_classes`` and timings;
+    ``attrs["enrichment"]["mode_index"]`` lists the enrichment modes.
     """
-    soil._check_material(E, nu, rho, f_max)
-    if constraint_spacing_m is None:
-        cs = None
-    else:
-        try:
-            cs = float(constraint_spacing_m)
-        except (TypeError, ValueError):
-            raise ValueError(f"constraint_spacing_m must be a positive length in m or None (every face point); "
-                             f"got {constraint_spacing_m!r}") from None
-        if not (math.isfinite(cs) and cs > 0):
-            raise ValueError(f"constraint_spacing_m must be a positive length in m or None (every face point); "
-                             f"got {constraint_spacing_m!r}")
-    if complex_pairs not in ("realify", "drop"):
-        raise ValueError(f"complex_pairs must be 'realify' or 'drop'; got {complex_pairs!r}")
-    solver = dict(solver or {})
-    unknown = set(solver) - soil.SOLVER_OPTIONS
-    if unknown:
-        raise ValueError(f"unknown solver option(s) {sorted(unknown)}; allowed: {sorted(soil.SOLVER_OPTIONS)}")
-    if shift_hz is None:
-        shift_hz = -DEFAULT_SHIFT_FRACTION * float(f_max)
-    shift_hz = float(shift_hz)
-    if not math.isfinite(shift_hz):
-        raise ValueError(f"shift_hz must be finite (Hz); got {shift_hz}")
-    shift = math.copysign((2 * math.pi * shift_hz) ** 2, shift_hz)
-    fdgrid.check_scheme(scheme)
-    say = progress or log.info
-    t_start = time.perf_counter()
-    grid = fdgrid.Grid.from_size(size, spacing, scheme=scheme)
-    k, m = fdgrid.system_matrices(grid, E, nu, rho)
-    e_op, kept_xyz, kept_comp, virtual, face = soil.face_operator(grid, held)
-    lam_max = (2 * math.pi * f_max) ** 2
-    if soil.held_faces(held) and load_faces is not None:
-        on_held = sorted(set(load_faces) & {f for f, c in soil.held_faces(held).items() if len(c) == 3})
-        if on_held:
-            raise ValueError(f"load faces {on_held} are held at every point; load the free faces only")
-    sel = load_points(face, kept_xyz, kept_comp, cs, faces=load_faces)
-    f_full = e_op[sel].T.tocsc()                            # (ndof, n_f)
-    classes = soil.layer_classes(grid, held)
-    say(f"enriched layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs, modes to {f_max} Hz, "
-        f"{sel.size} load points at {cs if cs is not None else 'every face point'} m, shift {shift:.4g} rad^2/s^2")
-    workers = int(solver.get("workers", 1))
-    live = say if workers <= 1 else None        # worker processes return their lines with the class
-    jobs = [(i, len(classes), parity, q, k, m, e_op, f_full, lam_max, shift, shift_hz, solver, complex_pairs,
-             live) for i, (parity, q) in enumerate(classes)]
-    results = []
-    for res in soil._run_classes(jobs, workers, solve=_enriched_class):
-        for line in res["lines"]:
-            say(line)
-        results.append(res)
-        say(f"{len(results)} of {len(classes)} classes done, {progress_eta(t_start, len(results) / len(classes))}")
-    lams, phis, psis, is_enr = [], [], [], []
-    band_info, enr_info = [], []
-    max_imag_band, biorth_band = 0.0, 0.0
-    t_band = t_enr = 0.0
-    for res in sorted(results, key=lambda r: r["i"]):
-        band_h, parity = res["band_health"], res["parity"]
-        t_band += res["band_seconds"]
-        t_enr += res["enrichment_seconds"]
-        max_imag_band = max(max_imag_band, band_h["max_rel_imag"])
-        biorth_band = max(biorth_band, band_h["biorth_error"])
-        band_info.append(dict(parity=list(parity), n=res["n"], modes=int(res["lam_band"].size),
-                              method=band_h["method"]))
-        enr_info.append(dict(parity=list(parity), **res["enrichment_health"]))
-        lams += [res["lam_band"], res["lam_enr"]]
-        phis += res["phi"]
-        psis += res["psi"]
-        is_enr += [np.zeros(res["lam_band"].size, bool), np.ones(res["lam_enr"].size, bool)]
-        res["phi"] = res["psi"] = None
-    lam = np.concatenate(lams)
-    enr_mask = np.concatenate(is_enr)
-    order = np.argsort(lam, kind="stable")
-    lam, enr_mask = lam[order], enr_mask[order]
-    shapes = soil.place_columns(phis, order)
-    left = None if grid.scheme == "sbp4" else soil.place_columns(psis, order)   # sbp4: symmetric set
-    rigid = (np.abs(lam) < soil.RIGID_TOL * lam_max) & ~enr_mask
-    freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
-    freq_hz[rigid] = 0.0
-    n_band, n_enr = int((~enr_mask).sum()), int(enr_mask.sum())
-    vs = math.sqrt(E / (2 * (1 + nu) * rho))
-    seconds = time.perf_counter() - t_start
 
-    def worst(key):
-        vals = [c[key] for c in enr_info if c.get(key) is not None]
-        return float(max(vals)) if vals else 0.0
+    constraint_spacing_m: float | None
+    load_faces: tuple | None = None
+    shift_hz: float | None = None
+    complex_pairs: str = "realify"
 
-    health = dict(
-        ndof=grid.ndof, cells=list(grid.cells), spacing_used_m=list(grid.spacing), size_m=list(grid.size),
-        modes_kept=int(lam.size), n_band=n_band, n_enrichment=n_enr, n_load_points=int(sel.size),
-        rigid_modes=int(rigid.sum()), kept_dofs=int(e_op.shape[0]), asymmetry=fdgrid.asymmetry(k, m),
-        max_rel_imag=max_imag_band, biorth_error=max(biorth_band, worst("biorth_error")),
-        band_biorth_error=biorth_band, enrichment_biorth_error=worst("biorth_error"),
-        enrichment_max_rel_imag=worst("max_rel_imag"),
-        enrichment_n_complex=int(sum(c.get("n_complex", 0) for c in enr_info)),
-        band_enrichment_coupling_rel=max(worst("coupling_k_rel"), worst("coupling_m")),
-        enrichment_min_freq_hz=float(freq_hz[enr_mask].min()) if n_enr else None,
-        shift_hz=shift_hz, shift_rad2_s2=shift,
-        min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
-        total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=band_info, enrichment_classes=enr_info,
-        held_faces={f: list(c) for f, c in soil.held_faces(held).items()},
-        held_dofs=int(soil.held_dofs(grid, held).sum()) if soil.held_faces(held) else 0,
-        band_seconds=round(t_band, 3), enrichment_seconds=round(t_enr, 3), seconds=round(seconds, 3))
-    mass_kept = soil._kept_mass(e_op, m, virtual)
-    groups = soil.face_groups(grid, kept_xyz, face)
-    groups["virtual"] = np.flatnonzero(virtual)
-    provenance = dict(stage="layer_eigen", scheme=soil.SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
-                      size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
-                      youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=True, held=bool(soil.held_faces(held)),
-                      enrichment=dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
-                                      constraint_spacing_m=cs, shift_hz=shift_hz,
-                                      loads="face-operator rows at the lattice points of each face"))
-    say(f"done: {n_band} band + {n_enr} enrichment modes (lowest enrichment "
-        f"{health['enrichment_min_freq_hz'] or 0:.1f} Hz), band {t_band:.1f} s and enrichment {t_enr:.1f} s "
-        f"summed over the classes, {seconds:.1f} s wall")
-    attrs = dict(provenance=provenance, health=health,
-                 enrichment=dict(mode_index=np.flatnonzero(enr_mask).tolist()))
-    return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
-                    groups=groups, mass_kg=mass_kept, attrs=attrs)
+    def __post_init__(self):
+        cs = self.constraint_spacing_m
+        if cs is not None:
+            try:
+                cs = float(cs)
+            except (TypeError, ValueError):
+                cs = math.nan
+            if not (math.isfinite(cs) and cs > 0):
+                raise ValueError(f"constraint_spacing_m must be a positive length in m or None (every face "
+                                 f"point); got {self.constraint_spacing_m!r}")
+            object.__setattr__(self, "constraint_spacing_m", cs)
+        if self.complex_pairs not in ("realify", "drop"):
+            raise ValueError(f"complex_pairs must be 'realify' or 'drop'; got {self.complex_pairs!r}")
+        if self.shift_hz is not None and not math.isfinite(float(self.shift_hz)):
+            raise ValueError(f"shift_hz must be finite (Hz); got {self.shift_hz}")
+        if self.load_faces is not None:
+            object.__setattr__(self, "load_faces", tuple(self.load_faces))
+
+    def prepare(self, *, face, kept_xyz, kept_comp, e_op, held: bool, f_max_hz: float) -> "LayerEnrichment":
+        """The loads and the shift of one layer (its kept DOFs: :func:`railvib.soil.face_operator`)."""
+        if soil.held_faces(held) and self.load_faces is not None:
+            on_held = sorted(set(self.load_faces) & {f for f, c in soil.held_faces(held).items() if len(c) == 3})
+            if on_held:
+                raise ValueError(f"load faces {on_held} are held at every point; load the free faces only")
+        shift_hz = -DEFAULT_SHIFT_FRACTION * float(f_max_hz) if self.shift_hz is None else float(self.shift_hz)
+        sel = load_points(face, kept_xyz, kept_comp, self.constraint_spacing_m, faces=self.load_faces)
+        return LayerEnrichment(self, e_op[sel].T.tocsc(), shift_hz, math.copysign((2 * math.pi * shift_hz) ** 2,
+                                                                                   shift_hz))
+
+
+@dataclass(frozen=True)
+class LayerEnrichment:
+    """An :class:`Enrichment` prepared for one layer: ``loads`` (ndof, n_f) on the full
+    grid, ``shift_hz`` and ``shift_rad2_s2``. Made by :meth:`Enrichment.prepare`."""
+
+    options: Enrichment
+    loads: sp.csc_matrix
+    shift_hz: float
+    shift_rad2_s2: float
+
+    def describe(self) -> str:
+        cs = self.options.constraint_spacing_m
+        return (f"{self.loads.shape[1]} load points at {cs if cs is not None else 'every face point'} m, "
+                f"shift {self.shift_rad2_s2:.4g} rad^2/s^2")
+
+    def enrich_class(self, q, kc, mc, band, psi_c, lam_max: float, emit, *, index: int, n_classes: int) -> dict:
+        """Enrichment Ritz pairs of one symmetry class (:func:`_enrich_class`), class coordinates."""
+        near = np.abs(band.eigenvalues - self.shift_rad2_s2)
+        if near.size and near.min() < 1e-6 * lam_max:
+            raise ValueError(f"shift_hz = {self.shift_hz} Hz coincides with a band eigenvalue "
+                             f"(class {index + 1}); choose another shift")
+        return _enrich_class(q, kc, mc, band, psi_c, self.loads, self.shift_rad2_s2, emit,
+                             f"class {index + 1}/{n_classes}", self.options.complex_pairs)
+
+    def health(self, enr_info: list, enrichment_freq_hz: np.ndarray, *, band_biorth_error: float) -> dict:
+        """The layer's enrichment health figures from the classes' (``enr_info``)."""
+        def worst(key):
+            vals = [c[key] for c in enr_info if c.get(key) is not None]
+            return float(max(vals)) if vals else 0.0
+
+        n_enr = int(enrichment_freq_hz.size)
+        return dict(
+            n_enrichment=n_enr, n_load_points=int(self.loads.shape[1]),
+            biorth_error=max(band_biorth_error, worst("biorth_error")),
+            band_biorth_error=band_biorth_error, enrichment_biorth_error=worst("biorth_error"),
+            enrichment_max_rel_imag=worst("max_rel_imag"),
+            enrichment_n_complex=int(sum(c.get("n_complex", 0) for c in enr_info)),
+            band_enrichment_coupling_rel=max(worst("coupling_k_rel"), worst("coupling_m")),
+            enrichment_min_freq_hz=float(enrichment_freq_hz.min()) if n_enr else None,
+            shift_hz=self.shift_hz, shift_rad2_s2=self.shift_rad2_s2, enrichment_classes=enr_info)
+
+    def provenance(self) -> dict:
+        return dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
+                    constraint_spacing_m=self.options.constraint_spacing_m, shift_hz=self.shift_hz,
+                    loads="face-operator rows at the lattice points of each face")

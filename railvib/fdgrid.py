@@ -63,6 +63,7 @@ import scipy.sparse as sp
 
 from railvib import sbp
 from railvib import stencils as st
+from railvib.material import Material
 
 AXES = "xyz"
 SCHEMES = ("sbp4", "w-afda")
@@ -211,11 +212,6 @@ def _ops(n: int, h: float) -> _Ops1D:
                   pi=st.interior_selector(n), ic=sp.identity(n, format="csr"))
 
 
-def lame(E: float, nu: float) -> tuple[float, float]:
-    """Lame constants (lambda, mu) in Pa from Young's modulus E (Pa) and Poisson's ratio nu."""
-    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
-
-
 def operators(grid: Grid) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
     """Strain, shear-strain and divergence operators of the W-AFDA scheme.
 
@@ -266,9 +262,9 @@ def operators(grid: Grid) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
     return normal, shear, div
 
 
-def stiffness_per_volume(grid: Grid, E: float, nu: float) -> sp.csr_matrix:
+def stiffness_per_volume(grid: Grid, material: Material) -> sp.csr_matrix:
     """``K = -D H`` of Eq. 212 per unit volume (N/m^4), shape (ndof, ndof)."""
-    lam, mu = lame(E, nu)
+    lam, mu = material.lame
     normal, shear, div = operators(grid)
     ncell = math.prod(grid.cells)
     c_nn = np.array([[lam + 2 * mu, lam, lam], [lam, lam + 2 * mu, lam], [lam, lam, lam + 2 * mu]])
@@ -320,9 +316,9 @@ def sbp_strain_operator(grid: Grid) -> tuple[sp.csr_matrix, np.ndarray]:
     return sp.vstack(rows, format="csr"), weights
 
 
-def _sbp_stiffness(grid: Grid, E: float, nu: float) -> sp.csr_matrix:
+def _sbp_stiffness(grid: Grid, material: Material) -> sp.csr_matrix:
     """``K = G^T W C G`` in N/m (symmetric), see :func:`sbp_strain_operator`."""
-    lam, mu = lame(E, nu)
+    lam, mu = material.lame
     g, w = sbp_strain_operator(grid)
     n_c = math.prod(n + 2 for n in grid.cells)
     c_nn = np.array([[lam + 2 * mu, lam, lam], [lam, lam + 2 * mu, lam], [lam, lam, lam + 2 * mu]])
@@ -335,17 +331,18 @@ def _sbp_stiffness(grid: Grid, E: float, nu: float) -> sp.csr_matrix:
     return k
 
 
-def system_matrices(grid: Grid, E: float, nu: float, rho: float) -> tuple[sp.csr_matrix, np.ndarray]:
-    """Nodal stiffness K (N/m, csr (ndof, ndof)) and lumped mass (kg, (ndof,)).
+def system_matrices(grid: Grid, material: Material) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Nodal stiffness K (N/m, csr (ndof, ndof)) and lumped mass (kg, (ndof,)) of a block
+    of ``material`` (:class:`railvib.material.Material`: E, nu, rho).
 
     ``"sbp4"``: K symmetric (:func:`sbp_strain_operator`), M the SBP norm times rho.
     ``"w-afda"``: K non-symmetric (thesis Eqs. 203-213, rows times the control volumes).
     """
     if grid.scheme == "sbp4":
-        return _sbp_stiffness(grid, E, nu), rho * grid.control_volume()
+        return _sbp_stiffness(grid, material), material.density_kg_m3 * grid.control_volume()
     vol = grid.control_volume()
-    k = sp.diags(vol) @ stiffness_per_volume(grid, E, nu)
-    return k.tocsr(), rho * vol
+    k = sp.diags(vol) @ stiffness_per_volume(grid, material)
+    return k.tocsr(), material.density_kg_m3 * vol
 
 
 def asymmetry(k: sp.spmatrix, m_diag: np.ndarray) -> float:

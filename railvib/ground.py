@@ -36,58 +36,24 @@ import scipy.sparse as sp
 
 from railvib import mirror
 from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
+from railvib.material import Material
 from railvib.modalset import ModalSet
 
 
 @dataclass(frozen=True)
-class LayerMaterial:
-    """A homogeneous soil layer.
+class SoilLayer:
+    """A homogeneous soil layer of the ground.
 
     Parameters
     ----------
-    thickness_m : m
-    youngs_modulus_pa : Pa
-    poisson_ratio : -
-    density_kg_m3 : kg/m^3
+    thickness_m : float
+        Layer thickness in m.
+    material : railvib.material.Material
+        Its material (E, nu, rho; wave speeds).
     """
 
     thickness_m: float
-    youngs_modulus_pa: float
-    poisson_ratio: float
-    density_kg_m3: float
-
-    @property
-    def s_wave_speed_m_s(self) -> float:
-        """V_S = sqrt(mu / rho) in m/s."""
-        return math.sqrt(self.youngs_modulus_pa / (2 * (1 + self.poisson_ratio) * self.density_kg_m3))
-
-    @property
-    def p_wave_speed_m_s(self) -> float:
-        """V_P = sqrt((lambda + 2 mu) / rho) in m/s."""
-        nu = self.poisson_ratio
-        return math.sqrt(self.youngs_modulus_pa * (1 - nu) / ((1 + nu) * (1 - 2 * nu) * self.density_kg_m3))
-
-
-def rayleigh_wave_speed(vs_m_s: float, nu: float) -> float:
-    """Rayleigh wave speed in m/s of a homogeneous half space (thesis Eq. 6).
-
-    Solves the Rayleigh equation ``(2 - k^2)^2 = 4 sqrt(1 - k^2) sqrt(1 - k^2 / a^2)``
-    for ``k = V_R / V_S`` in (0, 1), ``a = V_P / V_S``, by bisection.
-    """
-    a2 = 2 * (1 - nu) / (1 - 2 * nu)
-
-    def g(k):
-        k2 = k * k
-        return (2 - k2) ** 2 - 4 * math.sqrt(1 - k2) * math.sqrt(1 - k2 / a2)
-
-    lo, hi = 0.5, 0.9999999
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if g(lo) * g(mid) <= 0:
-            hi = mid
-        else:
-            lo = mid
-    return vs_m_s * 0.5 * (lo + hi)
+    material: Material
 
 
 def place_layer(ms: ModalSet, depth_m: float, name: str, x0_m: float = 0.0) -> ModalSet:
@@ -231,7 +197,7 @@ def sbp_face_area(coords: np.ndarray, component: np.ndarray, axis: int, bounds: 
     return area
 
 
-def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, size_x_m: float,
+def boundary_dampers(ms: ModalSet, layers: list[tuple[str, SoilLayer]], *, size_x_m: float,
                      size_y_m: float, spacing_xy_m, nz_cells: int, faces=("bottom", "far_side"),
                      scheme: str = "w-afda"):
     """Lysmer-type local dampers (Sec. 3.9, 3.10) on the absorbing faces.
@@ -241,7 +207,7 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
     ms : ModalSet
         The coupled ground (groups ``<layer>:face_x1`` and, for the last layer,
         ``<layer>:face_z1``).
-    layers : list of (name, LayerMaterial), top to bottom
+    layers : list of (name, SoilLayer), top to bottom
     size_x_m, size_y_m : plan extent in m
     spacing_xy_m : float or (hx, hy)
         In-plane grid spacings actually used, m (one float when hx = hy). The grid rounds
@@ -277,7 +243,8 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, LayerMaterial]], *, s
     bounds = ((0.0, size_x_m), (0.0, size_y_m), (0.0, total_depth))
     for (name, mat), top in zip(layers, tops):
         hz = mat.thickness_m / nz_cells
-        rho, vp, vs = mat.density_kg_m3, mat.p_wave_speed_m_s, mat.s_wave_speed_m_s
+        m = mat.material
+        rho, vp, vs = m.density_kg_m3, m.p_wave_speed_m_s, m.shear_wave_speed_m_s
         if "far_side" in faces:
             idx = ms.group(f"{name}:face_x1")
             lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
@@ -684,8 +651,7 @@ def absorbing_ground(dms, materials: list[dict], *, size_x_m: float, size_y_m: f
     if dofs not in ("surface", "all"):
         raise ValueError(f"dofs must be 'surface' or 'all'; got {dofs!r}")
 
-    layers = [(m["name"], LayerMaterial(m["thickness_m"], m["youngs_modulus_pa"], m["poisson_ratio"],
-                                        m["density_kg_m3"])) for m in materials]
+    layers = [(m["name"], SoilLayer(m["thickness_m"], Material.from_mapping(m))) for m in materials]
     hx, hy = np.broadcast_to(np.asarray(spacing_m, dtype=float), (2,))
     cells_x = max(1, round(size_x_m / hx))
     cells_y = max(1, round(size_y_m / hy))

@@ -58,10 +58,9 @@ import scipy.signal
 import scipy.special
 
 from railvib._checks import nonnegative, positive
-from railvib.ground import rayleigh_wave_speed
+from railvib.material import rayleigh_speed_ratio
 
 __all__ = [
-    "shear_wave_speed",
     "arrival_times",
     "ricker",
     "rayleigh_function",
@@ -105,23 +104,8 @@ _SPECTRUM_TOL = 1e-6        # frequencies where |s F| < tol max|s F| are left ou
 
 
 # ======================================================================================
-# material, arrivals, the Ricker wavelet
+# arrivals, the Ricker wavelet
 # ======================================================================================
-
-def shear_wave_speed(youngs_modulus_pa: float, nu: float, rho_kg_m3: float) -> float:
-    """S-wave speed ``V_S = sqrt(E / (2 (1 + nu) rho))`` in m/s.
-
-    Parameters
-    ----------
-    youngs_modulus_pa : Pa
-    nu : Poisson's ratio, -1 < nu < 0.5
-    rho_kg_m3 : kg/m^3
-    """
-    e = positive(youngs_modulus_pa, "youngs_modulus_pa", "Pa")
-    nu = _poisson(nu)
-    rho = positive(rho_kg_m3, "rho_kg_m3", "kg/m^3")
-    return math.sqrt(e / (2.0 * (1.0 + nu) * rho))
-
 
 def arrival_times(r_m, vs_m_s: float, nu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrival times in s of the P, S and Rayleigh waves along the surface.
@@ -136,14 +120,14 @@ def arrival_times(r_m, vs_m_s: float, nu: float) -> tuple[np.ndarray, np.ndarray
     Returns
     -------
     t_p, t_s, t_r : arrays, shape (n_r,), s
-        ``r / V_P``, ``r / V_S``, ``r / V_R`` (``V_R`` from
-        :func:`railvib.ground.rayleigh_wave_speed`).
+        ``r / V_P``, ``r / V_S``, ``r / V_R`` (``V_R / V_S`` from
+        :func:`railvib.material.rayleigh_speed_ratio`).
     """
     r = _distances(r_m)
     vs = positive(vs_m_s, "vs_m_s", "m/s")
     nu = _poisson(nu)
     vp = vs * _vp_over_vs(nu)
-    return r / vp, r / vs, r / rayleigh_wave_speed(vs, nu)
+    return r / vp, r / vs, r / (vs * rayleigh_speed_ratio(nu))
 
 
 def ricker(t_s, f_c_hz: float, t0_s: float, amplitude_n: float = 1.0) -> np.ndarray:

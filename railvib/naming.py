@@ -3,7 +3,8 @@
 The layer eigen-analysis is keyed by its geometry, mesh, material and band, so that
 every study and every stage that needs the same layer reuses one file, and a study
 that only scales a layer's material (Sec. 3.11) reuses the base analysis. Names are
-readable and round-trip exactly: :func:`parse_layer_id` inverts :func:`layer_id`.
+readable and derived from the :class:`LayerSpec` (:func:`layer_id`), never parsed back:
+the workflow keeps each id's spec and passes its numbers to the stage.
 :func:`code_digest` keys a stage by the library code it runs, so that editing a
 comment or a docstring reruns nothing while any change to the code does.
 
@@ -14,9 +15,10 @@ from __future__ import annotations
 
 import ast
 import hashlib
-import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+from railvib.material import Material
 
 
 def fmt(value: float) -> str:
@@ -92,6 +94,21 @@ class LayerSpec:
             return None
         return ENRICHED_FACES_HELD if self.held else ENRICHED_FACES_ALL_POINTS
 
+    def __post_init__(self):
+        # plain floats (the config may give ints): the spec's dict, and so each stage's
+        # section hash, does not depend on how a number was written
+        object.__setattr__(self, "size_m", tuple(float(v) for v in self.size_m))
+        object.__setattr__(self, "spacing_m", tuple(float(v) for v in self.spacing_m))
+        for name in ("youngs_modulus_pa", "poisson_ratio", "density_kg_m3", "f_max_hz"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        if self.constraint_spacing_m is not None:
+            object.__setattr__(self, "constraint_spacing_m", float(self.constraint_spacing_m))
+
+    @property
+    def material(self) -> Material:
+        """The layer's :class:`railvib.material.Material` (checked)."""
+        return Material(self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3)
+
     def as_dict(self) -> dict:
         d = asdict(self)
         d["size_m"] = list(self.size_m)
@@ -125,21 +142,6 @@ def layer_id(spec: LayerSpec) -> str:
     held = ("_held" if spec.held_x0 else "_heldy") if spec.held else ""
     return (f"L{size}_h{spacing}_E{fmt(spec.youngs_modulus_pa)}_nu{fmt(spec.poisson_ratio)}"
             f"_rho{fmt(spec.density_kg_m3)}_f{fmt(spec.f_max_hz)}{enrich}{scheme}{held}")
-
-
-def parse_layer_id(text: str) -> LayerSpec:
-    """Inverse of :func:`layer_id`; ValueError for text that is not a layer id."""
-    m = re.fullmatch(rf"L({_NUM})x({_NUM})x({_NUM})_h({_NUM})x({_NUM})x({_NUM})_E({_NUM})_nu({_NUM})"
-                     rf"_rho({_NUM})_f({_NUM})(?:_c({_NUM}))?(_sbp4)?(_heldy?)?", text)
-    if not m:
-        raise ValueError(f"{text!r} is not a layer id of the form {LAYER_ID_RE}")
-    v = [None if g is None else float(g) for g in m.groups()[:-2]]
-    scheme = "sbp4" if m.group(12) else "w-afda"
-    spec = LayerSpec(tuple(v[0:3]), tuple(v[3:6]), v[6], v[7], v[8], v[9], v[10], scheme, bool(m.group(13)),
-                     m.group(13) != "_heldy")
-    if spec.held and scheme != "sbp4":
-        raise ValueError(f"{text!r}: held faces need the sbp4 scheme")
-    return spec
 
 
 def _without_docstrings(tree: ast.AST) -> ast.AST:

@@ -171,18 +171,21 @@ def add_ground_families(grounds: dict) -> dict:
     return grounds
 
 
-def mesh_study_layers(cfg: Mapping) -> dict:
-    """Layer ids of the mesh study (Sec. 4.6), ``{formatted spacing: id}``, one per
-    in-plane spacing of ``mesh_study.spacings_m``."""
+def mesh_study_layer_specs(cfg: Mapping) -> dict:
+    """Layer analyses of the mesh study (Sec. 4.6), ``{formatted spacing: naming.LayerSpec}``,
+    one per in-plane spacing of ``mesh_study.spacings_m``."""
     ms = cfg["mesh_study"]
     lx, ly, lz = ms["size_m"]
     hz = lz / ms["nz_cells"]
-    out = {}
-    for h in ms["spacings_m"]:
-        spec = naming.LayerSpec((lx, ly, lz), (h, h, hz), ms["youngs_modulus_pa"], ms["poisson_ratio"],
-                                ms["density_kg_m3"], ms["f_max_hz"])
-        out[naming.fmt(h)] = naming.layer_id(spec)
-    return out
+    return {naming.fmt(h): naming.LayerSpec((lx, ly, lz), (h, h, hz), ms["youngs_modulus_pa"], ms["poisson_ratio"],
+                                            ms["density_kg_m3"], ms["f_max_hz"])
+            for h in ms["spacings_m"]}
+
+
+def mesh_study_layers(cfg: Mapping) -> dict:
+    """Layer ids of the mesh study (Sec. 4.6), ``{formatted spacing: id}``, one per
+    in-plane spacing of ``mesh_study.spacings_m``."""
+    return {h: naming.layer_id(spec) for h, spec in mesh_study_layer_specs(cfg).items()}
 
 
 def receiver_points(cfg: Mapping) -> list:
@@ -276,6 +279,7 @@ class Plan:
         add_ground_families(self.grounds)
         self.tracks = self._track_registry()
         self.systems, self.runs, self.run_of_case = self._run_registry()
+        self._layer_specs = None
 
     # -------------------------------------------------------------- registries
     def _layer_cut(self, i: int) -> float:
@@ -464,6 +468,31 @@ class Plan:
 
     def base_layer_id(self, key: str, i: int) -> str:
         return naming.layer_id(self.base_layer_spec(key, i))
+
+    def layer_specs(self) -> dict:
+        """Every layer analysis the config asks for, ``{layer id: naming.LayerSpec}``: the
+        base analyses of every ground's blocks (layers, or layer-1 blocks beside a trench;
+        not of a trench ground the config cannot build, :meth:`trench_problem`) and the
+        mesh study's layers."""
+        specs = {naming.layer_id(s): s for s in mesh_study_layer_specs(self.cfg).values()}
+        for key, entry in self.grounds.items():
+            if self.trench_problem(key) is not None:
+                continue
+            for i in range(len(entry["sets"])):
+                spec = self.base_layer_spec(key, i)
+                specs[naming.layer_id(spec)] = spec
+        return specs
+
+    def layer_spec(self, layer_id: str) -> naming.LayerSpec:
+        """The spec of a layer id the config asks for (the id is made from the spec, never
+        parsed back); ValueError for any other id."""
+        if self._layer_specs is None:
+            self._layer_specs = self.layer_specs()
+        try:
+            return self._layer_specs[layer_id]
+        except KeyError:
+            raise ValueError(f"layer {layer_id!r} is not a layer analysis of this config; it asks for "
+                             f"{sorted(self._layer_specs)}") from None
 
     def scale_layer_params(self, key: str, i: int) -> dict:
         """What rule scale_layer does to block ``i`` of ground ``key``: its E and rho over

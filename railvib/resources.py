@@ -32,6 +32,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from railvib.material import Material
+
 #: Requested memory = estimated peak x this (the peaks are sampled every 1-5 s, the
 #: estimates carry the scatter of two presets through one law).
 MEM_MARGIN = 1.25
@@ -102,11 +104,9 @@ def face_dofs(n_cells: tuple) -> int:
 
 
 def wave_speeds(youngs_modulus_pa: float, poisson_ratio: float, density_kg_m3: float) -> tuple:
-    """(c_p, c_s) in m/s of an isotropic solid."""
-    e, nu, rho = float(youngs_modulus_pa), float(poisson_ratio), float(density_kg_m3)
-    c_s = math.sqrt(e / (2 * (1 + nu) * rho))
-    c_p = c_s * math.sqrt(2 * (1 - nu) / (1 - 2 * nu))
-    return c_p, c_s
+    """(c_p, c_s) in m/s of an isotropic solid (:class:`railvib.material.Material`)."""
+    mat = Material(youngs_modulus_pa, poisson_ratio, density_kg_m3)
+    return mat.p_wave_speed_m_s, mat.shear_wave_speed_m_s
 
 
 #: Modes below f of an FD layer / Weyl's count of the continuum. W-AFDA from the thesis

@@ -30,13 +30,15 @@ from __future__ import annotations
 import logging
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from railvib import eigen, fdgrid, stencils
-from railvib.progress import eta as progress_eta
+from railvib.material import Material
 from railvib.modalset import ModalSet
+from railvib.progress import eta as progress_eta
 
 log = logging.getLogger(__name__)
 
@@ -123,14 +125,6 @@ def layer_classes(grid: fdgrid.Grid, held=False, symmetry: bool = True) -> list:
             raise AssertionError("a mirror orbit mixes held and free DOFs")
         out.append((parity, q[:, np.flatnonzero(~touch)].tocsc()))
     return out
-
-
-def _check_material(E, nu, rho, f_max):
-    for name, val in (("E", E), ("rho", rho), ("f_max", f_max)):
-        if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be positive and finite; got {val}")
-    if not (-1.0 < nu < 0.5):
-        raise ValueError(f"Poisson's ratio nu must lie in (-1, 0.5); got {nu}")
 
 
 def _axis_ops(mats: dict, grid: fdgrid.Grid, comp: int) -> list:
@@ -251,29 +245,31 @@ def _kron_other(ops: dict, grid: fdgrid.Grid, field: int, target: int) -> sp.csr
     return fdgrid.kron3(*mats)
 
 
-def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None, symmetry: bool = True,
-                progress=None, scheme: str = "w-afda", held=False) -> ModalSet:
+def layer_modes(*, size_m, spacing_m, material: Material, f_max_hz: float, solver: dict | None = None,
+                symmetry: bool = True, progress=None, scheme: str = "w-afda", held=False,
+                enrichment=None) -> ModalSet:
     """Modes of a homogeneous block by 4th-order staggered finite differences: free-free,
-    or with the ground's fixed ends and symmetry plane held (``held``). For ``"sbp4"``
-    the set is symmetric (``left_shapes`` None: the left shapes are the right ones).
+    or with the ground's fixed ends and symmetry plane held (``held``); optionally
+    enriched with residual-flexibility vectors (``enrichment``). For ``"sbp4"`` the set
+    is symmetric (``left_shapes`` None: the left shapes are the right ones).
+
+    The one layer eigen pipeline: grid, matrices, face operator, symmetry classes; per
+    class the band modes (:func:`class_band`) and, with ``enrichment``, its Ritz pairs;
+    the classes' modes merged in ascending order on the kept DOFs.
 
     Parameters
     ----------
-    size : (lx, ly, lz)
+    size_m : (lx, ly, lz)
         Block dimensions in m; the block occupies [0, lx] x [0, ly] x [0, lz],
         z = 0 being its top face, z downwards.
-    spacing : (hx, hy, hz)
+    spacing_m : (hx, hy, hz)
         Requested cell sizes in m. Where a spacing does not divide its size, the
         nearest number of cells is used; the spacing actually used is recorded in
         ``attrs["health"]["spacing_used_m"]``.
-    E : float
-        Young's modulus in Pa.
-    nu : float
-        Poisson's ratio (-).
-    rho : float
-        Density in kg/m^3.
-    f_max : float
-        Highest natural frequency kept, in Hz.
+    material : railvib.material.Material
+        Young's modulus, Poisson's ratio and density (its damping is not used here).
+    f_max_hz : float
+        Highest natural frequency of the band kept, in Hz.
     solver : dict, optional
         ``method`` ("auto", "dense", "slices"), ``dense_limit`` (largest class solved
         densely, default 3000), ``slice_modes`` (eigenvalues per slice, default 400),
@@ -292,14 +288,28 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
         Hold the faces of :data:`HELD_FACES` (True) or of a face -> components map
         (:func:`held_faces`) at every point (``"sbp4"`` only): those DOFs leave the
         problem (and the kept DOFs), the block has no rigid modes.
+    enrichment : railvib.enrich.Enrichment, optional
+        Residual-flexibility enrichment at the constraint points (see
+        :mod:`railvib.enrich`); None for the band modes only.
 
     Returns
     -------
     ModalSet
-        Modes with ``freq_hz <= f_max`` ascending, right shapes and left shapes on
-        the kept face DOFs (see module docstring), ``mass_kg`` of the kept DOFs.
+        Modes ascending, right shapes and left shapes on the kept face DOFs (see module
+        docstring), ``mass_kg`` of the kept DOFs. Without enrichment the modes with
+        ``freq_hz <= f_max_hz``; with it these (identical) plus the enrichment Ritz
+        pairs (typically above ``f_max_hz``), listed in ``attrs["enrichment"]["mode_index"]``.
+
+    Raises
+    ------
+    ValueError
+        For a bad band, solver option, scheme or enrichment.
     """
-    _check_material(E, nu, rho, f_max)
+    if not isinstance(material, Material):
+        raise TypeError(f"material must be a railvib.material.Material; got {type(material).__name__}")
+    f_max = float(f_max_hz)
+    if not (math.isfinite(f_max) and f_max > 0):
+        raise ValueError(f"f_max_hz must be positive and finite; got {f_max_hz!r}")
     solver = dict(solver or {})
     unknown = set(solver) - SOLVER_OPTIONS
     if unknown:
@@ -309,65 +319,93 @@ def layer_modes(size, spacing, E, nu, rho, f_max, *, solver: dict | None = None,
     fdgrid.check_scheme(scheme)
     say = progress or log.info
     t_start = time.perf_counter()
-    grid = fdgrid.Grid.from_size(size, spacing, scheme=scheme)
-    k, m = fdgrid.system_matrices(grid, E, nu, rho)
+    grid = fdgrid.Grid.from_size(size_m, spacing_m, scheme=scheme)
+    k, m = fdgrid.system_matrices(grid, material)
     e_op, kept_xyz, kept_comp, virtual, face = face_operator(grid, held)
     lam_max = (2 * math.pi * f_max) ** 2
+    enricher = None if enrichment is None else enrichment.prepare(
+        face=face, kept_xyz=kept_xyz, kept_comp=kept_comp, e_op=e_op, held=held, f_max_hz=f_max)
     classes = layer_classes(grid, held, symmetry)
-    say(f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs"
+    say(("enriched " if enricher else "") + f"layer {grid.size} m, cells {grid.cells}, {grid.ndof} DOFs"
         + (f" ({int(held_dofs(grid, held).sum())} held)" if held_faces(held) else "")
-        + f", {len(classes)} symmetry classes, modes to {f_max} Hz")
-    lams, phis, psis, class_info = [], [], [], []
-    max_imag, biorth = 0.0, 0.0
-    jobs = [(i, parity, q, k, m, e_op, lam_max, solver) for i, (parity, q) in enumerate(classes)]
+        + f", {len(classes)} symmetry classes, modes to {f_max} Hz"
+        + (f", {enricher.describe()}" if enricher else ""))
+    workers = int(solver.get("workers", 1))
+    live = say if workers <= 1 else None        # worker processes return their lines with the class
+    need_left = grid.scheme != "sbp4"           # sbp4: the left shapes are the right ones
+    jobs = [ClassJob(i, len(classes), parity, q, k, m, e_op, lam_max, solver, enricher, need_left, live)
+            for i, (parity, q) in enumerate(classes)]
     results = []
-    for res in _run_classes(jobs, int(solver.get("workers", 1))):
-        for line in res[-1]:
+    for res in run_classes(jobs, workers):
+        for line in res["lines"]:
             say(line)
         results.append(res)
-        say(f"class {res[0] + 1}/{len(classes)} parity {res[1]}: {res[2]} DOFs, {res[3].size} modes "
-            f"({res[6]['method']}), {res[6]['class_seconds']:.1f} s; {len(results)} of {len(classes)} classes done, "
-            f"{progress_eta(t_start, len(results) / len(classes))}")
-    for i, parity, q_size, lam_c, phi, psi, band_health, _ in sorted(results, key=lambda r: r[0]):
-        lams.append(lam_c)
-        phis.append(phi)
-        psis.append(psi)
-        max_imag = max(max_imag, band_health["max_rel_imag"])
-        biorth = max(biorth, band_health["biorth_error"])
-        class_info.append(dict(parity=list(parity), n=q_size, modes=int(lam_c.size),
-                               method=band_health["method"], seconds=round(band_health["class_seconds"], 3)))
+        say(f"class {res['i'] + 1}/{len(classes)} parity {res['parity']}: {res['n']} DOFs, "
+            f"{res['lam'][0].size} modes ({res['band_health']['method']}), {res['band_seconds']:.1f} s; "
+            f"{len(results)} of {len(classes)} classes done, {progress_eta(t_start, len(results) / len(classes))}")
+    lams, phis, psis, is_enr, class_info, enr_info = [], [], [], [], [], []
+    max_imag, biorth = 0.0, 0.0
+    t_band = t_enr = 0.0
+    for res in sorted(results, key=lambda r: r["i"]):
+        band_h = res["band_health"]
+        t_band += res["band_seconds"]
+        t_enr += res["enrichment_seconds"]
+        max_imag = max(max_imag, band_h["max_rel_imag"])
+        biorth = max(biorth, band_h["biorth_error"])
+        class_info.append(dict(parity=list(res["parity"]), n=res["n"], modes=int(res["lam"][0].size),
+                               method=band_h["method"], seconds=round(res["band_seconds"], 3)))
+        if res["enrichment_health"] is not None:
+            enr_info.append(dict(parity=list(res["parity"]), **res["enrichment_health"]))
+        lams += res["lam"]
+        phis += res["phi"]
+        psis += res["psi"]
+        is_enr += [np.full(lam.size, j > 0) for j, lam in enumerate(res["lam"])]
+        res["phi"] = res["psi"] = None
     del results                # the class blocks are now held by phis and psis only
     lam = np.concatenate(lams)
+    enr_mask = np.concatenate(is_enr)
     order = np.argsort(lam, kind="stable")
-    lam = lam[order]
+    lam, enr_mask = lam[order], enr_mask[order]
     shapes = place_columns(phis, order)
     # sbp4: the left shapes are the right ones; stored as None (ModalSet's symmetric
     # set), so that the stages after this use their symmetric paths
-    left = None if grid.scheme == "sbp4" else place_columns(psis, order)
-    rigid = np.abs(lam) < RIGID_TOL * lam_max
+    left = place_columns(psis, order) if need_left else None
+    rigid = (np.abs(lam) < RIGID_TOL * lam_max) & ~enr_mask
     freq_hz = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
     freq_hz[rigid] = 0.0
-    vs = math.sqrt(E / (2 * (1 + nu) * rho))
+    seconds = time.perf_counter() - t_start
     health = dict(
         ndof=grid.ndof, cells=list(grid.cells), spacing_used_m=list(grid.spacing), size_m=list(grid.size),
         modes_kept=int(lam.size), rigid_modes=int(rigid.sum()), kept_dofs=int(e_op.shape[0]),
         asymmetry=fdgrid.asymmetry(k, m), max_rel_imag=max_imag, biorth_error=biorth,
-        min_points_per_s_wavelength=vs / (f_max * max(grid.spacing)),
+        min_points_per_s_wavelength=material.shear_wave_speed_m_s / (f_max * max(grid.spacing)),
         total_mass_kg=float(m[: grid.offsets()[1]].sum()), classes=class_info,
-        held_faces={k: list(v) for k, v in held_faces(held).items()},
+        held_faces={f: list(c) for f, c in held_faces(held).items()},
         held_dofs=int(held_dofs(grid, held).sum()) if held_faces(held) else 0,
-        seconds=round(time.perf_counter() - t_start, 3))
-    mass_kept = _kept_mass(e_op, m, virtual)
+        seconds=round(seconds, 3))
+    provenance = dict(stage="layer_eigen", scheme=SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
+                      size_m=[float(s) for s in size_m], spacing_m=[float(h) for h in spacing_m],
+                      youngs_modulus_pa=material.youngs_modulus_pa, poisson_ratio=material.poisson_ratio,
+                      density_kg_m3=material.density_kg_m3, f_max_hz=f_max, solver=solver,
+                      symmetry=bool(symmetry), held=bool(held_faces(held)))
+    attrs = dict(provenance=provenance, health=health)
+    if enricher is None:
+        say(f"done: {lam.size} modes ({int(rigid.sum())} rigid), asymmetry {health['asymmetry']:.3f}, "
+            f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
+    else:
+        health.update(enricher.health(enr_info, freq_hz[enr_mask], band_biorth_error=biorth),
+                      n_band=int((~enr_mask).sum()),
+                      band_seconds=round(t_band, 3), enrichment_seconds=round(t_enr, 3))
+        provenance["enrichment"] = enricher.provenance()
+        attrs["enrichment"] = dict(mode_index=np.flatnonzero(enr_mask).tolist())
+        say(f"done: {int((~enr_mask).sum())} band + {int(enr_mask.sum())} enrichment modes (lowest enrichment "
+            f"{health['enrichment_min_freq_hz'] or 0:.1f} Hz), band {t_band:.1f} s and enrichment {t_enr:.1f} s "
+            f"summed over the classes, {seconds:.1f} s wall")
+    mass_kept = kept_mass(e_op, m, virtual)
     groups = face_groups(grid, kept_xyz, face)
     groups["virtual"] = np.flatnonzero(virtual)
-    provenance = dict(stage="layer_eigen", scheme=SCHEME_LABELS[grid.scheme], fd_scheme=grid.scheme,
-                      size_m=[float(s) for s in size], spacing_m=[float(h) for h in spacing],
-                      youngs_modulus_pa=float(E), poisson_ratio=float(nu), density_kg_m3=float(rho),
-                      f_max_hz=float(f_max), solver=solver, symmetry=bool(symmetry), held=bool(held_faces(held)))
-    say(f"done: {lam.size} modes ({int(rigid.sum())} rigid), asymmetry {health['asymmetry']:.3f}, "
-        f"max |Im| {max_imag:.2e}, bi-orthogonality error {biorth:.2e}, {health['seconds']:.1f} s")
     return ModalSet(freq_hz=freq_hz, shapes=shapes, left_shapes=left, coords=kept_xyz, component=kept_comp,
-                    groups=groups, mass_kg=mass_kept, attrs=dict(provenance=provenance, health=health))
+                    groups=groups, mass_kg=mass_kept, attrs=attrs)
 
 
 def place_columns(blocks: list, order: np.ndarray) -> np.ndarray:
@@ -459,26 +497,65 @@ def symmetric_matrix(k: sp.spmatrix, rtol: float = 1e-12) -> bool:
     return bool(diff.nnz == 0 or diff.max() <= rtol * abs(k).max())
 
 
-def _solve_class(job):
-    """Eigen-solve one symmetry class; returns its modes on the kept DOFs."""
-    i, parity, q, k, m, e_op, lam_max, solver = job
-    tc = time.perf_counter()
+class ClassJob(NamedTuple):
+    """One symmetry class of :func:`layer_modes` (a job of :func:`run_classes`)."""
+
+    i: int
+    n_classes: int
+    parity: tuple
+    q: sp.csc_matrix                # class basis (ndof, n_c)
+    k: sp.csr_matrix                # full-grid stiffness (ndof, ndof), N/m
+    m: np.ndarray                   # lumped mass (ndof,), kg
+    e_op: sp.csr_matrix             # face operator (n_kept, ndof)
+    lam_max: float                  # band top omega_max^2, rad^2/s^2
+    solver: dict
+    enricher: object                # railvib.enrich.LayerEnrichment or None
+    need_left: bool                 # form the left shapes (False: symmetric set)
+    live: object                    # callable(str) for progress lines as they come, or None
+
+
+def solve_class(job: ClassJob) -> dict:
+    """Band modes (and, with an enricher, its Ritz pairs) of one symmetry class, on the
+    kept DOFs. Progress lines go to ``job.live``, else they are returned in ``lines``.
+
+    Returns a dict: ``i``, ``parity``, ``n`` (class size), ``lam`` (list of eigenvalue
+    arrays: the band, then the enrichment if any, rad^2/s^2), ``phi`` and ``psi`` (the
+    matching right and left shapes on the kept DOFs; ``psi`` empty without
+    ``need_left``), ``band_health``, ``enrichment_health`` (None without enricher),
+    ``band_seconds``, ``enrichment_seconds``, ``lines``.
+    """
     lines = []
-    _, _, band, psi_c = class_band(q, k, m, lam_max, solver,
-                                   progress=lambda line: lines.append(f"class {i + 1}: {line}"))
-    phi = e_op @ (q @ band.right)
-    psi = phi if psi_c is band.right else e_op @ (q @ psi_c)
-    health = dict(band.health, class_seconds=time.perf_counter() - tc)
-    return i, parity, int(q.shape[1]), band.eigenvalues, phi, psi, health, lines
+    emit = job.live or lines.append
+    tc = time.perf_counter()
+    kc, mc, band, psi_c = class_band(job.q, job.k, job.m, job.lam_max, job.solver,
+                                     progress=lambda line: emit(f"class {job.i + 1}: {line}"))
+    t_band = time.perf_counter() - tc
+    q, e_op = job.q, job.e_op
+    lam, phi, psi = [band.eigenvalues], [e_op @ (q @ band.right)], []
+    if job.need_left:
+        psi.append(phi[0] if psi_c is band.right else e_op @ (q @ psi_c))
+    enr_health, t_enr = None, 0.0
+    if job.enricher is not None:
+        te = time.perf_counter()
+        enr = job.enricher.enrich_class(q, kc, mc, band, psi_c, job.lam_max, emit,
+                                        index=job.i, n_classes=job.n_classes)
+        lam.append(enr["lam"])
+        phi.append(e_op @ (q @ enr["x"]))
+        if job.need_left:
+            psi.append(phi[1] if enr["y"] is enr["x"] else e_op @ (q @ enr["y"]))
+        enr_health, t_enr = enr["health"], time.perf_counter() - te
+    return dict(i=job.i, parity=job.parity, n=int(q.shape[1]), lam=lam, phi=phi, psi=psi,
+                band_health=band.health, enrichment_health=enr_health, band_seconds=t_band,
+                enrichment_seconds=t_enr, lines=lines)
 
 
-def _run_classes(jobs, workers: int, solve=None):
+def run_classes(jobs, workers: int, solve=None):
     """Solve the classes in order, or in ``workers`` processes with one BLAS thread each.
 
-    ``solve(job)`` (default :func:`_solve_class`) must be a module-level function; the
+    ``solve(job)`` (default :func:`solve_class`) must be a module-level function; the
     results are yielded as they complete (in order when ``workers <= 1``).
     """
-    solve = solve or _solve_class
+    solve = solve or solve_class
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
             yield solve(job)
@@ -486,8 +563,8 @@ def _run_classes(jobs, workers: int, solve=None):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    # fork: the workers share the parent's matrices without pickling; each limits its
-    # BLAS to one thread (two workers with two threads each on two cores thrash).
+    # fork: the workers start with the parent's modules loaded; each limits its BLAS
+    # to one thread (two workers with two threads each on two cores thrash).
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
         futures = [pool.submit(_one_thread, solve, job) for job in jobs]
         for fut in cf.as_completed(futures):
@@ -501,7 +578,7 @@ def _one_thread(solve, job):
         return solve(job)
 
 
-def _kept_mass(e_op: sp.csr_matrix, m: np.ndarray, virtual: np.ndarray) -> np.ndarray:
+def kept_mass(e_op: sp.csr_matrix, m: np.ndarray, virtual: np.ndarray) -> np.ndarray:
     """Nodal mass of the kept grid DOFs (their rows of E are unit selectors)."""
     sel = e_op.copy()
     sel.data[:] = 1.0

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railvib import ground, h5io, irf, lamb
+from railvib.material import Material
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,7 @@ def half_space_reference(resp: SurfaceResponse, material: dict) -> np.ndarray:
     same Ricker force and its mirror image in x = 0 (Pekeris for nu = 1/4, else the
     wavenumber integral of :func:`railvib.lamb.surface_vertical_velocity`)."""
     E, nu, rho = material["youngs_modulus_pa"], material["poisson_ratio"], material["density_kg_m3"]
-    vs = lamb.shear_wave_speed(E, nu, rho)
+    vs = Material(E, nu, rho).shear_wave_speed_m_s
     r = resp.distance_m
     r_img = np.hypot(resp.receivers_xyz_m[:, 0] + resp.source_xyz_m[0], resp.receivers_xyz_m[:, 1]
                      - resp.source_xyz_m[1])
@@ -176,9 +177,8 @@ def rayleigh_comparison(resp: SurfaceResponse, reference: np.ndarray, material: 
     - ``peak_delay_s``: the time between the two largest |v| samples, which jumps by a
       lobe when the pulse's two lobes have nearly equal amplitude.
     """
-    vs = lamb.shear_wave_speed(material["youngs_modulus_pa"], material["poisson_ratio"],
-                               material["density_kg_m3"])
-    vr = ground.rayleigh_wave_speed(vs, material["poisson_ratio"])
+    mat = Material.from_mapping(material)
+    vr = mat.rayleigh_wave_speed_m_s
     t = resp.t_s
     dt = float(t[1] - t[0])
     t0 = float(t[np.argmax(resp.ricker_force_n)])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -22,10 +21,10 @@ from railvib.config import (
     load_config,
     mesh_study_cases,
     shared_tables,
-    shear_wave_speed,
     study_cases,
     validate_config,
 )
+from railvib.material import Material
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "config" / "config.yaml"
@@ -343,7 +342,7 @@ def test_table_6_5_mevergnies_soil(cfg_default):
     # E = 2 (1 + nu) rho V_S^2 reproduces the tabulated moduli within 1 %
     prof = cfg_default["soils"]["mevergnies_2005"]["original_profile"]
     for layer, p in zip(cfg_default["soils"]["mevergnies_2005"]["layers"], prof):
-        vs = shear_wave_speed(layer["youngs_modulus_pa"], layer["poisson_ratio"], layer["density_kg_m3"])
+        vs = Material.from_mapping(layer).shear_wave_speed_m_s
         assert vs == pytest.approx(p["s_wave_speed_m_s"], rel=0.01)
 
 
@@ -591,13 +590,6 @@ def test_case_config_unknown_names(cfg_default):
 def test_mesh_study_cases(cfg_default, cfg_thesis):
     assert mesh_study_cases(cfg_default) == {"h_1_00_m": 1.0, "h_1_25_m": 1.25, "h_1_60_m": 1.6, "h_2_00_m": 2.0}
     assert list(mesh_study_cases(cfg_thesis))[0] == "h_0_50_m"
-
-
-def test_shear_wave_speed():
-    # Sec. 4.6 block: E = 200 MPa, nu = 0.3, rho = 2000 -> 196.1 m/s
-    assert shear_wave_speed(2.0e8, 0.3, 2000.0) == pytest.approx(196.116, rel=1e-5)
-    assert shear_wave_speed(1.0, 0.0, 0.5) == approx(1.0)
-    assert math.isclose(shear_wave_speed(150e6, 0.3, 2000.0), 169.84, rel_tol=1e-4)
 
 
 _SOURCE = '''"""Module docstring."""

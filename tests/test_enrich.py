@@ -16,7 +16,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from railvib import fdgrid, ground, modal, soil
-from railvib.enrich import enriched_layer_modes, load_points
+from railvib.enrich import Enrichment, load_points
+from railvib.material import Material
+from railvib.soil import layer_modes
 
 SIZE, SPACING = (6.0, 5.0, 2.0), (0.5, 0.5, 0.4)   # 12 x 10 x 5 cells, 1,488 DOFs
 E, NU, RHO = 100e6, 0.3, 2000.0
@@ -55,14 +57,15 @@ def _direct_constrained(k, m, c_full, n_modes, n_rigid=0, sigma=-(2 * math.pi * 
 
 def _fd(size, e=E):
     grid = fdgrid.Grid.from_size(size, SPACING)
-    k, m = fdgrid.system_matrices(grid, e, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(e, NU, RHO))
     return k, m, soil.face_operator(grid)[0]
 
 
 @pytest.fixture(scope="module")
 def block():
-    plain = soil.layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX)
-    enr = enriched_layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX, constraint_spacing_m=CS)
+    plain = soil.layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX)
+    enr = layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX,
+                      enrichment=Enrichment(constraint_spacing_m=CS))
     return plain, enr
 
 
@@ -71,8 +74,8 @@ def test_classes_in_worker_processes_equal_the_sequential_solve(block):
     result is the sequential one (same arithmetic, one BLAS thread each)."""
     _, enr = block
     lines = []
-    par = enriched_layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX, constraint_spacing_m=CS,
-                               solver={"workers": 2}, progress=lines.append)
+    par = layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX,
+                      enrichment=Enrichment(constraint_spacing_m=CS), solver={"workers": 2}, progress=lines.append)
     assert np.array_equal(par.freq_hz, enr.freq_hz)
     assert np.abs(par.shapes - enr.shapes).max() <= 1e-12 * np.abs(enr.shapes).max()
     assert np.abs(par.left_shapes - enr.left_shapes).max() <= 1e-12 * np.abs(enr.left_shapes).max()
@@ -164,12 +167,14 @@ def test_coupling_converges_with_enrichment():
     sets = {}
     for kind in ("plain", "enriched"):
         if kind == "plain":
-            up = soil.layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX)
-            lo = soil.layer_modes(lower_size, SPACING, e_lower, NU, RHO, F_MAX * 1.2)
+            up = soil.layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX)
+            lo = soil.layer_modes(size_m=lower_size, spacing_m=SPACING, material=Material(e_lower, NU, RHO),
+                                  f_max_hz=F_MAX * 1.2)
         else:
-            up = enriched_layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX, constraint_spacing_m=CS)
-            lo = enriched_layer_modes(lower_size, SPACING, e_lower, NU, RHO, F_MAX * 1.2,
-                                      constraint_spacing_m=CS)
+            up = layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX,
+                             enrichment=Enrichment(constraint_spacing_m=CS))
+            lo = layer_modes(size_m=lower_size, spacing_m=SPACING, material=Material(e_lower, NU, RHO),
+                             f_max_hz=F_MAX * 1.2, enrichment=Enrichment(constraint_spacing_m=CS))
         up = ground.place_layer(up, 0.0, "layer_1")
         lo = ground.place_layer(lo, SIZE[2], "layer_2")
         ca, cb = ground.interface_constraints(up, lo, spacing_m=CS)
@@ -214,8 +219,10 @@ def test_load_points_contain_the_chains_constraint_points(block):
 def test_bad_input_is_rejected(bad):
     kw = dict(constraint_spacing_m=CS)
     kw.update(bad)
+    solver = kw.pop("solver", None)
     with pytest.raises(ValueError):
-        enriched_layer_modes(SIZE, SPACING, E, NU, RHO, F_MAX, **kw)
+        layer_modes(size_m=SIZE, spacing_m=SPACING, material=Material(E, NU, RHO), f_max_hz=F_MAX,
+                    enrichment=Enrichment(**kw), solver=solver)
 
 
 def test_load_basis_spans_the_class_loads():

@@ -9,6 +9,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import eigen, fdgrid, krylov
+from railvib.material import Material
 from railvib.soil import layer_modes
 from reference.ritz_block import ritz_block_modes
 
@@ -26,7 +27,7 @@ def test_thesis_layer_size_is_reproduced():
 
 def test_rigid_fields_carry_no_force_and_mass_is_the_block_mass():
     grid = fdgrid.Grid.from_size((3.0, 4.0, 2.0), (0.5, 0.5, 0.4))
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     xyz, comp = grid.coords()
     x, y, z = xyz.T
     fields = [comp == 0, comp == 1, comp == 2,
@@ -44,7 +45,7 @@ def test_rigid_fields_carry_no_force_and_mass_is_the_block_mass():
 
 def test_symmetry_classes_partition_and_commute():
     grid = fdgrid.Grid.from_size((3.0, 3.5, 2.0), (0.5, 0.5, 0.4))  # odd and even cell counts
-    k, _ = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, _ = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     classes = fdgrid.symmetry_classes(grid)
     q_all = sp.hstack([q for _, q in classes]).tocsc()
     assert q_all.shape == (grid.ndof, grid.ndof)
@@ -56,7 +57,7 @@ def test_symmetry_classes_partition_and_commute():
 
 @pytest.fixture(scope="module")
 def small_block():
-    return layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0)
+    return layer_modes(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(E, NU, RHO), f_max_hz=70.0)
 
 
 def test_six_rigid_modes_and_real_positive_elastic_band(small_block):
@@ -71,9 +72,10 @@ def test_six_rigid_modes_and_real_positive_elastic_band(small_block):
 
 
 def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
-    full = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0, symmetry=False)
-    sliced = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0,
-                         solver=dict(method="slices", slice_modes=12))
+    full = layer_modes(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(E, NU, RHO), f_max_hz=70.0,
+                       symmetry=False)
+    sliced = layer_modes(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(E, NU, RHO),
+                         f_max_hz=70.0, solver=dict(method="slices", slice_modes=12))
     for other in (full, sliced):
         assert other.n_modes == small_block.n_modes
         np.testing.assert_allclose(other.freq_hz, small_block.freq_hz, rtol=1e-9, atol=1e-6)
@@ -93,7 +95,8 @@ def test_symmetry_split_and_slicing_agree_with_one_dense_solve(small_block):
 def test_classes_in_worker_processes_equal_the_sequential_solve(small_block):
     """solver workers = 2: the 8 classes in two processes, merged in one allocation
     (soil.place_columns); the same modes as in sequence, bit for bit in the frequencies."""
-    par = layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), E, NU, RHO, 70.0, solver=dict(workers=2))
+    par = layer_modes(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(E, NU, RHO), f_max_hz=70.0,
+                      solver=dict(workers=2))
     assert np.array_equal(par.freq_hz, small_block.freq_hz)
     assert np.abs(par.shapes - small_block.shapes).max() <= 1e-12 * np.abs(small_block.shapes).max()
     assert np.abs(par.left - small_block.left).max() <= 1e-12 * np.abs(small_block.left).max()
@@ -101,7 +104,7 @@ def test_classes_in_worker_processes_equal_the_sequential_solve(small_block):
 
 def test_left_and_right_vectors_are_biorthonormal_on_the_full_grid():
     grid = fdgrid.Grid.from_size((3.0, 4.0, 2.0), (0.5, 0.5, 0.4))
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     lam_max = (2 * np.pi * 70.0) ** 2
     band = eigen.dense_band((sp.diags(1 / m) @ k).toarray(), lam_max)
     phi, psi = band.right, band.left / m[:, None]          # psi^T M phi = I
@@ -144,7 +147,7 @@ ASPECTS = [((4.0, 6.0, 2.0), (1 / 3, 1 / 3, 1 / 3)), ((3.0, 3.5, 3.0), (0.5, 0.5
 def test_frequencies_match_rayleigh_ritz_within_one_percent(size, spacing):
     h = max(spacing)
     f_max = 1.05 * VS / (8 * h)           # every mode here has >= ~8 points per S wavelength
-    fd = layer_modes(size, spacing, E, NU, RHO, f_max)
+    fd = layer_modes(size_m=size, spacing_m=spacing, material=Material(E, NU, RHO), f_max_hz=f_max)
     ritz = ritz_block_modes(size, E, NU, RHO, f_max=1.3 * f_max, order=(14, 14, 12))
     ref = ritz.freq_hz[6:]
     got = fd.freq_hz[6:]
@@ -163,7 +166,7 @@ def test_error_falls_at_fourth_order():
     hs, errs = [], []
     for n_z in (5, 6, 7):
         h = size[2] / n_z
-        fd = layer_modes(size, (h, h, h), E, NU, RHO, 1.2 * ref[-1])
+        fd = layer_modes(size_m=size, spacing_m=(h, h, h), material=Material(E, NU, RHO), f_max_hz=1.2 * ref[-1])
         errs.append(np.sqrt(np.mean(((fd.freq_hz[6:18] - ref) / ref) ** 2)))
         hs.append(h)
     order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
@@ -173,7 +176,7 @@ def test_error_falls_at_fourth_order():
 def test_mode_shapes_match_ritz_mac():
     size = (4.0, 6.0, 2.0)
     h = 1 / 3
-    fd = layer_modes(size, (h, h, h), E, NU, RHO, 60.0)
+    fd = layer_modes(size_m=size, spacing_m=(h, h, h), material=Material(E, NU, RHO), f_max_hz=60.0)
     ritz = ritz_block_modes(size, E, NU, RHO, f_max=70.0, order=(14, 16, 10))
     n = 20
     ref_shapes = np.vstack([ritz.displacement(fd.coords[fd.component == c], c, modes=np.arange(6, 6 + n))
@@ -190,19 +193,19 @@ def test_mode_shapes_match_ritz_mac():
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(E=-1.0), "E must be positive"),
-    (dict(nu=0.5), "Poisson's ratio"),
-    (dict(rho=0.0), "rho must be positive"),
-    (dict(f_max=float("nan")), "f_max must be positive"),
-    (dict(spacing=(0.5, 0.5, 1.0)), "needs at least 5|at least 5"),
+    (dict(material=(-1.0, NU, RHO)), r"youngs_modulus_pa = -1\.0 is outside the allowed range \(0, inf\)"),
+    (dict(material=(E, 0.5, RHO)), r"poisson_ratio = 0\.5 is outside the allowed range \(-1, 0\.5\)"),
+    (dict(material=(E, NU, 0.0)), r"density_kg_m3 = 0\.0 is outside the allowed range"),
+    (dict(f_max_hz=float("nan")), "f_max_hz must be positive"),
+    (dict(spacing_m=(0.5, 0.5, 1.0)), "needs at least 5|at least 5"),
     (dict(solver=dict(method="magic")), "solver method"),
     (dict(solver=dict(tolerance=1)), "unknown solver option"),
 ])
 def test_bad_input_is_refused_before_work(kwargs, match):
-    args = dict(size=(3.0, 4.0, 2.0), spacing=(0.5, 0.5, 0.4), E=E, nu=NU, rho=RHO, f_max=50.0)
+    args = dict(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=(E, NU, RHO), f_max_hz=50.0)
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
-        layer_modes(**args)
+        layer_modes(**dict(args, material=Material(*args["material"])))
 
 
 def test_face_groups_and_virtual_tangential_dofs(small_block):

@@ -12,7 +12,8 @@ Every check compares the modal chain (``railvib.soil.layer_modes`` ->
    Eq. 214, not grid DOFs), the FD block constrained directly through the same
    extrapolation; exact with all modes, converging with the retained band;
 3. absorbing boundaries: the same block without dampers (decay), the Rayleigh wave
-   speed (``rayleigh_wave_speed``, itself checked against the Rayleigh cubic) and
+   speed (``Material.rayleigh_wave_speed_m_s``, checked against the Rayleigh cubic in
+   test_material.py) and
    Lamb's exact half-space solution (a wavenumber integral, checked against Boussinesq)
    for the arrival at 10 m; Lysmer coefficients against face totals rho V A_face.
 
@@ -32,6 +33,7 @@ import scipy.sparse as sp
 from scipy.signal import hilbert
 
 from railvib import eigen, fdgrid, ground, irf, mirror, modal
+from railvib.material import Material, rayleigh_speed_ratio
 from railvib.modal import SpectrumWarning
 from railvib.soil import face_operator, layer_modes
 
@@ -54,7 +56,7 @@ def _table(f, f_ref):
 def _grid_and_kept(size, spacing):
     """FD grid, its matrices and the kept-DOF map, independent of the modal chain."""
     grid = fdgrid.Grid.from_size(size, spacing)
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     e_op, coords, comp, virtual, face = face_operator(grid)
     return grid, k, m, e_op, coords, comp, virtual, face
 
@@ -113,8 +115,10 @@ F_COUPLED = 80.0                # coupled modes kept, Hz (the 15th elastic mode 
 
 @pytest.fixture(scope="module")
 def stack():
-    whole = layer_modes((*PLAN, 2 * LAYER_T), STACK_SPACING, E, NU, RHO, 90.0)
-    layer = layer_modes((*PLAN, LAYER_T), STACK_SPACING, E, NU, RHO, max(BANDS))
+    whole = layer_modes(size_m=(*PLAN, 2 * LAYER_T), spacing_m=STACK_SPACING, material=Material(E, NU, RHO),
+                        f_max_hz=90.0)
+    layer = layer_modes(size_m=(*PLAN, LAYER_T), spacing_m=STACK_SPACING, material=Material(E, NU, RHO),
+                        f_max_hz=max(BANDS))
     upper = ground.place_layer(layer, 0.0, "L1")
     lower = ground.place_layer(layer, LAYER_T, "L2")
     Ca, Cb = ground.interface_constraints(upper, lower)
@@ -199,7 +203,7 @@ def test_stacking_with_all_modes_equals_the_directly_constrained_fd_blocks():
     map, constraint forces C^T mu), solved by direct elimination."""
     size, spacing = (2.0, 2.0, 1.0), (0.4, 0.4, 0.2)
     grid, k, m, e_op, coords, comp, _, face = _grid_and_kept(size, spacing)
-    layer = layer_modes(size, spacing, E, NU, RHO, 1e5)
+    layer = layer_modes(size_m=size, spacing_m=spacing, material=Material(E, NU, RHO), f_max_hz=1e5)
     assert layer.n_modes == grid.ndof  # every mode
     assert np.allclose(layer.coords, coords) and np.array_equal(layer.component, comp)
     up = ground.place_layer(layer, 0.0, "L1")
@@ -240,7 +244,7 @@ N_FIX = 12
 @pytest.fixture(scope="module")
 def block():
     grid, k, m, e_op, coords, comp, virtual, _ = _grid_and_kept(FIX_SIZE, FIX_SPACING)
-    full = layer_modes(FIX_SIZE, FIX_SPACING, E, NU, RHO, 1e5)
+    full = layer_modes(size_m=FIX_SIZE, spacing_m=FIX_SPACING, material=Material(E, NU, RHO), f_max_hz=1e5)
     assert full.n_modes == grid.ndof
     return dict(grid=grid, k=k, m=m, e_op=e_op, coords=coords, comp=comp, virtual=virtual, full=full)
 
@@ -343,25 +347,9 @@ def test_sec_5_4_fixing_removes_every_rigid_mode_and_matches_the_constrained_blo
 
 
 # ====================================================================== 3. absorbing boundary
-def test_rayleigh_wave_speed_solves_the_rayleigh_cubic():
-    """Independent: xi = (V_R/V_S)^2 is the root in (0, 1) of
-    xi^3 - 8 xi^2 + (24 - 16/a2) xi - 16 (1 - 1/a2) = 0, a2 = (V_P/V_S)^2;
-    for nu = 1/4 exactly xi = 2 - 2/sqrt(3)."""
-    assert ground.rayleigh_wave_speed(1.0, 0.25) == pytest.approx(math.sqrt(2 - 2 / math.sqrt(3)), rel=1e-7)
-    for nu in (0.0, 0.2, 0.3, 0.35, 0.45, 0.49):
-        a2 = 2 * (1 - nu) / (1 - 2 * nu)
-        roots = np.roots([1.0, -8.0, 24.0 - 16.0 / a2, -16.0 * (1.0 - 1.0 / a2)])
-        xi = [r.real for r in roots if abs(r.imag) < 1e-12 and 0 < r.real < 1]
-        assert len(xi) == 1
-        vr = ground.rayleigh_wave_speed(150.0, nu)
-        assert vr == pytest.approx(150.0 * math.sqrt(xi[0]), rel=1e-7), (nu, vr)
-
-
-def test_layer_material_wave_speeds():
-    mat = ground.LayerMaterial(3.0, 150e6, 0.3, 1900.0)
-    lam, mu = fdgrid.lame(150e6, 0.3)
-    assert mat.s_wave_speed_m_s == pytest.approx(math.sqrt(mu / 1900.0), rel=1e-12)
-    assert mat.p_wave_speed_m_s == pytest.approx(math.sqrt((lam + 2 * mu) / 1900.0), rel=1e-12)
+def _lame(E, nu):
+    """Lame constants (lambda, mu) in Pa, written out here (independent of railvib.material)."""
+    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
 
 
 def test_boundary_dampers_give_lysmer_coefficients_over_the_absorbing_faces(stack):
@@ -369,8 +357,8 @@ def test_boundary_dampers_give_lysmer_coefficients_over_the_absorbing_faces(stac
     the bottom of the lower one; per face and component the coefficients add up to
     rho V A_face (V_P normal, V_S tangential), whatever the point layout."""
     ms = stack["coupled"][BANDS[0]]["ms"]
-    mats = [("L1", ground.LayerMaterial(LAYER_T, 100e6, 0.3, 1800.0)),
-            ("L2", ground.LayerMaterial(LAYER_T, 300e6, 0.25, 2100.0))]
+    mats = [("L1", ground.SoilLayer(LAYER_T, Material(100e6, 0.3, 1800.0))),
+            ("L2", ground.SoilLayer(LAYER_T, Material(300e6, 0.25, 2100.0)))]
     lx, ly = PLAN
     C, c = ground.boundary_dampers(ms, mats, size_x_m=lx, size_y_m=ly, spacing_xy_m=STACK_SPACING[0],
                                    nz_cells=round(LAYER_T / STACK_SPACING[2]))
@@ -381,8 +369,9 @@ def test_boundary_dampers_give_lysmer_coefficients_over_the_absorbing_faces(stac
     assert np.array_equal(np.sort(idx), np.sort(expect))
     assert np.all(c > 0)
     comp, z = ms.component[idx], ms.coords[idx, 2]
-    for name, mat in mats:
-        lam, mu = fdgrid.lame(mat.youngs_modulus_pa, mat.poisson_ratio)
+    for name, layer in mats:
+        mat = layer.material
+        lam, mu = _lame(mat.youngs_modulus_pa, mat.poisson_ratio)
         vp, vs = math.sqrt((lam + 2 * mu) / mat.density_kg_m3), math.sqrt(mu / mat.density_kg_m3)
         in_layer = np.isin(idx, ms.group(f"{name}:face_x1"))
         for cc in range(3):
@@ -391,8 +380,8 @@ def test_boundary_dampers_give_lysmer_coefficients_over_the_absorbing_faces(stac
             assert got == pytest.approx(mat.density_kg_m3 * v * ly * LAYER_T, rel=1e-12), (name, cc)
     bottom = np.isin(idx, ms.group("L2:face_z1"))
     assert np.allclose(z[bottom], 2 * LAYER_T)
-    mat = mats[1][1]
-    lam, mu = fdgrid.lame(mat.youngs_modulus_pa, mat.poisson_ratio)
+    mat = mats[1][1].material
+    lam, mu = _lame(mat.youngs_modulus_pa, mat.poisson_ratio)
     for cc in range(3):
         v = math.sqrt((lam + 2 * mu) / mat.density_kg_m3) if cc == 2 else math.sqrt(mu / mat.density_kg_m3)
         assert c[bottom & (comp == cc)].sum() == pytest.approx(mat.density_kg_m3 * v * lx * ly, rel=1e-12)
@@ -441,7 +430,7 @@ def _lysmer_face(ms, group, axis, bounds, spacing, mat):
     idx = ms.group(group)
     area = ground.tributary_area(ms.coords[idx], axis, bounds, spacing)
     c = np.where(ms.component[idx] == axis, mat.density_kg_m3 * mat.p_wave_speed_m_s,
-                 mat.density_kg_m3 * mat.s_wave_speed_m_s) * area
+                 mat.density_kg_m3 * mat.shear_wave_speed_m_s) * area
     return modal.selection_matrix(ms.ndof, idx), c
 
 
@@ -456,13 +445,14 @@ def _x_parity(ms, lx):
 def absorbing():
     t0, c0 = time.perf_counter(), time.process_time()
     lx, ly, lz = W_SIZE
-    full = layer_modes(W_SIZE, (W_H, W_H, W_H), W_E, W_NU, W_RHO, W_FMAX,
+    full = layer_modes(size_m=W_SIZE, spacing_m=(W_H, W_H, W_H), material=Material(W_E, W_NU, W_RHO), f_max_hz=W_FMAX,
                        solver=dict(method="slices", slice_modes=150))
     parity = _x_parity(full, lx)
     ms = ground.place_layer(full.select_modes(np.flatnonzero(parity > 0)), 0.0, "soil")
     h_used = ms.attrs["health"]["spacing_used_m"]
-    mat = ground.LayerMaterial(lz, W_E, W_NU, W_RHO)
-    C, c = ground.boundary_dampers(ms, [("soil", mat)], size_x_m=lx, size_y_m=ly, spacing_xy_m=h_used[0],
+    mat = Material(W_E, W_NU, W_RHO)
+    C, c = ground.boundary_dampers(ms, [("soil", ground.SoilLayer(lz, mat))], size_x_m=lx, size_y_m=ly,
+                                   spacing_xy_m=h_used[0], 
                                    nz_cells=W_CELLS[2])
     bounds = ((0.0, lx), (0.0, ly), (0.0, lz))
     parts = [(C, c), _lysmer_face(ms, "soil:face_x0", 0, bounds, (h_used[1], h_used[2]), mat)]
@@ -511,7 +501,7 @@ def test_absorbing_boundaries_make_the_response_decay(absorbing):
     has passed, instead of ringing as the same block without dampers does."""
     a = absorbing
     t, v, v0, r = a["t"], a["v"], a["v_no_dampers"], a["r"]
-    vr = ground.rayleigh_wave_speed(a["mat"].s_wave_speed_m_s, W_NU)
+    vr = a["mat"].rayleigh_wave_speed_m_s
     t_pass = a["t0_pulse"] + r.max() / vr + 2.0 / RICKER_FC   # the direct pulse has passed 10 m
     t_late = 0.5
     assert t_late > t_pass
@@ -551,7 +541,7 @@ def _lamb_surface_uz(r, freq_hz, E, nu, rho, beta, n_k=20000, k_top=25.0):
     """
     from scipy.special import j0
 
-    lam, mu = fdgrid.lame(E, nu)
+    lam, mu = _lame(E, nu)
     out = np.zeros(np.size(freq_hz), complex)
     for i, f in enumerate(np.atleast_1d(freq_hz)):
         w = 2 * np.pi * f
@@ -579,12 +569,12 @@ def _lamb_velocity(r, t, pulse):
 
 
 def test_lamb_reference_reduces_to_boussinesq_and_to_the_rayleigh_wave():
-    lam, mu = fdgrid.lame(W_E, W_NU)
+    lam, mu = _lame(W_E, W_NU)
     for r in (4.0, 10.0):
         static = _lamb_surface_uz(r, [1e-4], W_E, W_NU, W_RHO, 0.0)[0]
         assert static.real == pytest.approx((1 - W_NU) / (2 * np.pi * mu * r), rel=1e-3)
     # far away the envelope of the exact solution travels at rayleigh_wave_speed
-    vr = ground.rayleigh_wave_speed(math.sqrt(mu / W_RHO), W_NU)
+    vr = math.sqrt(mu / W_RHO) * rayleigh_speed_ratio(W_NU)
     t = np.arange(0.0, 0.8, DT)
     t0 = 1.2 / RICKER_FC
     v = _lamb_velocity(40.0, t, _ricker(t, RICKER_FC, t0))
@@ -601,7 +591,7 @@ def test_surface_wave_arrives_at_the_rayleigh_wave_speed(absorbing):
     so the model is checked against both."""
     a = absorbing
     t, v, r = a["t"], a["v"], a["r"]
-    vr = ground.rayleigh_wave_speed(a["mat"].s_wave_speed_m_s, W_NU)
+    vr = a["mat"].rayleigh_wave_speed_m_s
     i10 = int(np.argmax(r))
     t_exp = r[i10] / vr
     t_peak = t[np.argmax(np.abs(v[i10]))] - a["t0_pulse"]
@@ -628,14 +618,15 @@ def test_boundary_dampers_with_unequal_plan_spacings():
     hx = 0.658 m, hy = 0.650 m): the tributary areas must use each. Here hx = 0.4 m,
     hy = 2.2 / 6 = 0.367 m; the face totals are rho V L_a L_b exactly."""
     size = (2.0, 2.2, 1.0)
-    ms = ground.place_layer(layer_modes(size, (0.4, 0.4, 0.2), E, NU, RHO, 1.0), 0.0, "L1")
+    ms = ground.place_layer(layer_modes(size_m=size, spacing_m=(0.4, 0.4, 0.2), material=Material(E, NU, RHO),
+                                        f_max_hz=1.0), 0.0, "L1")
     hx, hy, _ = ms.attrs["health"]["spacing_used_m"]
     assert hx == pytest.approx(0.4) and hy == pytest.approx(2.2 / 6)
-    mat = ground.LayerMaterial(size[2], 80e6, 0.3, 1900.0)
-    C, c = ground.boundary_dampers(ms, [("L1", mat)], size_x_m=size[0], size_y_m=size[1],
+    mat = Material(80e6, 0.3, 1900.0)
+    C, c = ground.boundary_dampers(ms, [("L1", ground.SoilLayer(size[2], mat))], size_x_m=size[0], size_y_m=size[1],
                                    spacing_xy_m=(hx, hy), nz_cells=5)
     idx, comp = C.indices, ms.component[C.indices]
-    rho, vp, vs = mat.density_kg_m3, mat.p_wave_speed_m_s, mat.s_wave_speed_m_s
+    rho, vp, vs = mat.density_kg_m3, mat.p_wave_speed_m_s, mat.shear_wave_speed_m_s
     bottom = np.isin(idx, ms.group("L1:face_z1"))
     for cc in range(3):
         assert c[bottom & (comp == cc)].sum() == pytest.approx(rho * (vp if cc == 2 else vs) * size[0] * size[1])

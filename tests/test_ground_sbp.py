@@ -25,7 +25,8 @@ import pytest
 import scipy.linalg as sla
 
 from railvib import fdgrid, ground, irf, modal
-from railvib.enrich import enriched_layer_modes
+from railvib.enrich import Enrichment
+from railvib.material import Material
 from railvib.naming import ENRICHED_FACES_ALL_POINTS, ENRICHED_FACES_HELD
 from railvib.soil import held_dofs, layer_modes
 
@@ -35,15 +36,16 @@ F_LAYER, F_KEEP = 140.0, 105.0
 
 
 def _layers(spacing, n_layers=2, faces=("face_z0", "face_z1")):
-    lay = enriched_layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER, constraint_spacing_m=spacing,
-                               scheme="sbp4", load_faces=faces)
+    lay = layer_modes(size_m=(LX, LY, T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_LAYER,
+                      enrichment=Enrichment(constraint_spacing_m=spacing, load_faces=faces), scheme="sbp4")
     return [ground.place_layer(lay, k * T, f"layer_{k + 1}") for k in range(n_layers)]
 
 
 @pytest.fixture(scope="module")
 def block():
     """The single 4 x 4 x 2 m block (16 cells deep) that two 1 m layers make."""
-    return layer_modes((LX, LY, 2 * T), (H, H, T / NZ), E, NU, RHO, F_KEEP, scheme="sbp4")
+    return layer_modes(size_m=(LX, LY, 2 * T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_KEEP,
+                       scheme="sbp4")
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +165,7 @@ def test_the_absorbing_ground_is_reciprocal(fixed_all):
     dms = modal.damp(fixed_all, 4e-4)
     mats = [dict(name=f"layer_{k + 1}", thickness_m=T, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
             for k in range(2)]
-    C, c = ground.boundary_dampers(fixed_all, [(m["name"], ground.LayerMaterial(T, E, NU, RHO)) for m in mats],
+    C, c = ground.boundary_dampers(fixed_all, [(m["name"], ground.SoilLayer(T, Material(E, NU, RHO))) for m in mats],
                                    size_x_m=LX, size_y_m=LY, spacing_xy_m=H, nz_cells=NZ)
     ab = modal.add_dampers(dms, C, c)
     a, _ = ground.surface_points(ab, np.array([[0.75, 1.25]]), components=(2,))
@@ -211,15 +213,17 @@ def test_surface_response_of_a_ground_alone(fixed_all, tmp_path):
 
 # ----------------------------------------------------------------- held faces
 def _held_layers(n_layers=2):
-    lay = enriched_layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER, constraint_spacing_m=None,
-                               scheme="sbp4", load_faces=ENRICHED_FACES_HELD, held=True)
+    lay = layer_modes(size_m=(LX, LY, T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_LAYER,
+                      enrichment=Enrichment(constraint_spacing_m=None, load_faces=ENRICHED_FACES_HELD), scheme="sbp4",
+                      held=True)
     return [ground.place_layer(lay, k * T, f"layer_{k + 1}") for k in range(n_layers)]
 
 
 @pytest.fixture(scope="module")
 def held_block():
     """The single held 4 x 4 x 2 m block (ends and symmetry plane held, 16 cells deep)."""
-    return layer_modes((LX, LY, 2 * T), (H, H, T / NZ), E, NU, RHO, F_KEEP, scheme="sbp4", held=True)
+    return layer_modes(size_m=(LX, LY, 2 * T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_KEEP,
+                       scheme="sbp4", held=True)
 
 
 @pytest.fixture(scope="module")
@@ -233,9 +237,10 @@ def test_held_layer_equals_the_directly_constrained_fd_block():
     classes): same frequencies; the held DOFs are not kept and the block has no rigid
     mode."""
     size, spacing = (LX, LY, T), (H, H, T / NZ)
-    ms = layer_modes(size, spacing, E, NU, RHO, F_LAYER, scheme="sbp4", held=True)
+    ms = layer_modes(size_m=size, spacing_m=spacing, material=Material(E, NU, RHO), f_max_hz=F_LAYER, scheme="sbp4",
+                     held=True)
     grid = fdgrid.Grid.from_size(size, spacing, scheme="sbp4")
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     free = np.flatnonzero(~held_dofs(grid))
     lam = sla.eigh(k[free][:, free].toarray(), np.diag(m[free]), eigvals_only=True)
     ref = np.sqrt(lam[lam <= (2 * math.pi * F_LAYER) ** 2]) / (2 * math.pi)
@@ -308,11 +313,11 @@ def test_symmetric_enrichment_equals_the_general_petrov_galerkin_path(monkeypatc
     enriched layer as the general path (left and right solves, dgeev)."""
     from railvib import enrich
 
-    args = ((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER)
-    kw = dict(constraint_spacing_m=1.0, scheme="sbp4", load_faces=("face_z0", "face_z1"))
-    fast = enrich.enriched_layer_modes(*args, **kw)
+    kw = dict(size_m=(LX, LY, T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_LAYER,
+              scheme="sbp4", enrichment=Enrichment(constraint_spacing_m=1.0, load_faces=("face_z0", "face_z1")))
+    fast = enrich.soil.layer_modes(**kw)
     monkeypatch.setattr(enrich.soil, "symmetric_matrix", lambda k, rtol=1e-12: False)
-    slow = enrich.enriched_layer_modes(*args, **kw)
+    slow = enrich.soil.layer_modes(**kw)
     assert fast.n_modes == slow.n_modes
     np.testing.assert_allclose(fast.freq_hz, slow.freq_hz, rtol=1e-7)
 
@@ -326,8 +331,9 @@ def test_a_uniformly_scaled_ground_equals_fixing_its_scaled_layers(held_coupled)
     base = ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=f_fix)
     a, b = 1.3, 1.1
     fast = ground.scaled_ground(base, E_ratio=a, rho_ratio=b, f_max_hz=f_fix, base_f_max_hz=f_fix)
-    lay = enriched_layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, F_LAYER, constraint_spacing_m=None,
-                               scheme="sbp4", load_faces=ENRICHED_FACES_HELD, held=True)
+    lay = layer_modes(size_m=(LX, LY, T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=F_LAYER,
+                      enrichment=Enrichment(constraint_spacing_m=None, load_faces=ENRICHED_FACES_HELD), scheme="sbp4",
+                      held=True)
     layers = [ground.scaled_layer(lay, E_ratio=a, rho_ratio=b, depth_m=k * T, name=f"layer_{k + 1}", f_max_hz=None)
               for k in range(2)]
     direct = ground.fixed_from_held(ground.couple_layers(layers, f_max_hz=F_KEEP), size_y_m=LY, f_max_hz=f_fix)
@@ -347,7 +353,8 @@ def test_sbp_damper_weights_are_the_face_quadrature():
     """The sbp4 dampers' face weights (railvib.ground.sbp_face_area) of every component
     sum to the face's area (the tributary rule gives (n + 1) h per centre-grid
     direction, a cell too much), and integrate a linear field exactly."""
-    ms = layer_modes((LX, LY, T), (H, H, T / NZ), E, NU, RHO, 60.0, scheme="sbp4")
+    ms = layer_modes(size_m=(LX, LY, T), spacing_m=(H, H, T / NZ), material=Material(E, NU, RHO), f_max_hz=60.0,
+                     scheme="sbp4")
     bounds = ((0.0, LX), (0.0, LY), (0.0, T))
     cells = (round(LX / H), round(LY / H), NZ)
     for axis, face, area in ((0, "face_x1", LY * T), (2, "face_z1", LX * LY)):

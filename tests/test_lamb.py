@@ -2,8 +2,8 @@
 
 1. Pekeris' step response (nu = 1/4): zero before the P arrival, Boussinesq's static
    value after the Rayleigh arrival, continuous at P and S, singular at the Rayleigh
-   arrival whose time is the one of ``ground.rayleigh_wave_speed`` (a bisection of the
-   Rayleigh equation); its closed-form time integral (used by the convolutions) against
+   arrival whose time is the one of ``railvib.material.rayleigh_speed_ratio`` (a bisection
+   of the Rayleigh equation); its closed-form time integral (used by the convolutions) against
    adaptive quadrature of the step response;
 2. the wavenumber integral: the static limit (Boussinesq) for nu = 0.25 and 0.35, a
    brute-force real-axis quadrature of the same integral with damping, the Rayleigh
@@ -28,10 +28,10 @@ from scipy.optimize import brentq
 from scipy.special import j0
 
 from railvib import lamb
-from railvib.ground import LayerMaterial, rayleigh_wave_speed
+from railvib.material import Material, rayleigh_speed_ratio
 
 E, NU, RHO = 150e6, 0.25, 2000.0
-VS = lamb.shear_wave_speed(E, NU, RHO)          # 173.2 m/s
+VS = Material(E, NU, RHO).shear_wave_speed_m_s  # 173.2 m/s
 MU = RHO * VS * VS                              # 60 MPa
 R = np.array([3.0, 6.0, 9.0])
 P = 1000.0                                      # N
@@ -50,10 +50,10 @@ def _peak(t, v):
 
 
 def test_material_helpers():
-    assert VS == pytest.approx(LayerMaterial(1.0, E, NU, RHO).s_wave_speed_m_s, rel=1e-14)
+    assert VS == pytest.approx(math.sqrt(E / (2 * (1 + NU) * RHO)), rel=1e-14)
     t_p, t_s, t_r = lamb.arrival_times(R, VS, NU)
     assert np.allclose(t_s / t_p, math.sqrt(3.0), rtol=1e-14)       # nu = 1/4: V_P = sqrt3 V_S
-    assert np.allclose(t_r, R / rayleigh_wave_speed(VS, NU), rtol=1e-14)
+    assert np.allclose(t_r, R / (VS * rayleigh_speed_ratio(NU)), rtol=1e-14)
 
 
 # ----------------------------------------------------------------------------------------
@@ -62,9 +62,9 @@ def test_material_helpers():
 
 def test_pekeris_step_response_zero_before_p_and_boussinesq_after_rayleigh():
     t_p, t_s, t_r = lamb.arrival_times(R, VS, NU)
-    # Pekeris' Rayleigh root gamma^2 = (3 + sqrt3)/4 and the bisection of ground.py agree
+    # Pekeris' Rayleigh root gamma^2 = (3 + sqrt3)/4 and the bisection of railvib.material agree
     gamma = math.sqrt((3.0 + math.sqrt(3.0)) / 4.0)
-    assert rayleigh_wave_speed(VS, NU) / VS == pytest.approx(1.0 / gamma, rel=1e-12)
+    assert rayleigh_speed_ratio(NU) == pytest.approx(1.0 / gamma, rel=1e-12)
     t = np.linspace(0.0, 0.2, 20001)
     u = lamb.pekeris_step_displacement(R, t, VS, RHO, force_n=P)
     assert u.shape == (R.size, t.size)
@@ -164,7 +164,7 @@ def test_green_against_real_axis_quadrature_with_damping(nu):
 def test_rayleigh_pole_at_omega_over_vr(nu):
     omega = 2 * np.pi * 10.0
     ks = omega / VS
-    vr = rayleigh_wave_speed(VS, nu)
+    vr = VS * rayleigh_speed_ratio(nu)
     F = lambda k: lamb.rayleigh_function(k, omega, VS, nu)  # noqa: E731
     lo, hi = ks * (1 + 1e-9), 2.0 * ks
     assert F(lo).real * F(hi).real < 0               # one real root between k_s and 2 k_s
@@ -323,4 +323,4 @@ def test_bad_input_names_the_argument_and_the_value():
     with pytest.raises(ValueError, match=r"f_c_hz .*-12"):
         lamb.ricker(t, -12.0, 0.05)
     with pytest.raises(ValueError, match=r"youngs_modulus_pa .*0"):
-        lamb.shear_wave_speed(0.0, NU, RHO)
+        Material(0.0, NU, RHO)

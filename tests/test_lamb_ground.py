@@ -30,6 +30,7 @@ import numpy as np
 import pytest
 
 from railvib import ground, modal, surface
+from railvib.material import Material
 from railvib.soil import layer_modes
 
 E, NU, RHO = 150e6, 0.25, 2000.0
@@ -42,7 +43,8 @@ MATERIAL = dict(youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
 
 @pytest.fixture(scope="module")
 def comparison():
-    block = layer_modes((LX, LY, LZ), (H, H, LZ / NZ), E, NU, RHO, F_MAX, scheme="sbp4", held=True)
+    block = layer_modes(size_m=(LX, LY, LZ), spacing_m=(H, H, LZ / NZ), material=Material(E, NU, RHO), f_max_hz=F_MAX,
+                        scheme="sbp4", held=True)
     dms = modal.damp(ground.place_layer(block, 0.0, "layer_1"), 0.0)
     mats = [dict(name="layer_1", thickness_m=LZ, **MATERIAL)]
     recv = np.column_stack([X_LOAD + RADII, np.full(RADII.size, LY / 2)])

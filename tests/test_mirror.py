@@ -14,6 +14,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railvib import ground, irf, mirror, modal
+from railvib.material import Material
 from railvib.soil import layer_modes
 
 E, NU, RHO = 200e6, 0.3, 2000.0
@@ -123,7 +124,8 @@ def test_mode_parity_of_even_odd_and_mixed_fields():
 def layers():
     out = []
     for k, (t, e_ratio) in enumerate(((1.0, 1.0), (1.2, 3.0))):
-        ms = layer_modes((*SIZE_XY, t), SPACING, E * e_ratio, NU, RHO, 400.0)
+        ms = layer_modes(size_m=(*SIZE_XY, t), spacing_m=SPACING, material=Material(E * e_ratio, NU, RHO),
+                         f_max_hz=400.0)
         out.append(ground.place_layer(ms, 0.0 if k == 0 else 1.0, f"L{k + 1}"))
     return out
 
@@ -164,7 +166,8 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     assert sum(c["modes_kept"] for c in h["symmetry_classes"].values()) == split.n_modes
     # dampers on the bottom and far side: the damped state problem splits as well
     dms = modal.damp(split, 4e-4)
-    mats = [(f"L{k + 1}", ground.LayerMaterial(t, E * r, NU, RHO)) for k, (t, r) in enumerate(((1.0, 1.0), (1.2, 3.0)))]
+    mats = [(f"L{k + 1}", ground.SoilLayer(t, Material(E * r, NU, RHO)))
+            for k, (t, r) in enumerate(((1.0, 1.0), (1.2, 3.0)))]
     C, c = ground.boundary_dampers(dms, mats, size_x_m=SIZE_XY[0], size_y_m=SIZE_XY[1], spacing_xy_m=0.4,
                                    nz_cells=round(1.0 / SPACING[2]))
     classes, info = ground.y_mirror_classes([dms], C, c)

@@ -112,12 +112,20 @@ def test_select_and_below_return_new_sets():
         ms.group("receivers")
 
 
-def test_layer_id_round_trip():
+def test_layer_id_is_derived_from_the_spec():
+    import re
+
     from railvib import naming
 
     spec = naming.LayerSpec((25.0, 50.05, 3.0), (0.65, 0.65, 0.375), 1.5e8, 0.3, 2000.0, 100.0)
     text = naming.layer_id(spec)
     assert text == "L25x50.05x3_h0.65x0.65x0.375_E150000000_nu0.3_rho2000_f100"
-    assert naming.parse_layer_id(text) == spec
-    with pytest.raises(ValueError, match="is not a layer id"):
-        naming.parse_layer_id("L25x50")
+    assert re.fullmatch(naming.LAYER_ID_RE, text)
+    # numbers written as ints (YAML) give the same spec, id and stage section
+    same = naming.LayerSpec([25, 50.05, 3], [0.65, 0.65, 0.375], 150000000, 0.3, 2000, 100)
+    assert same == spec and naming.layer_id(same) == text and same.as_dict() == spec.as_dict()
+    assert spec.material.shear_wave_speed_m_s == pytest.approx(169.84, rel=1e-4)
+    held = naming.LayerSpec((25.0, 20.15, 4.0), (1.0, 1.0, 0.5), 1e9, 0.3, 2000.0, 73.8, 0, "sbp4", True)
+    assert naming.layer_id(held) == "L25x20.15x4_h1x1x0.5_E1000000000_nu0.3_rho2000_f73.8_c0_sbp4_held"
+    with pytest.raises(ValueError, match="held faces need fd_scheme 'sbp4'"):
+        naming.layer_id(naming.LayerSpec((1, 1, 1), (0.2, 0.2, 0.2), 1e8, 0.3, 2000, 50, 0, "w-afda", True))

@@ -187,6 +187,23 @@ def test_the_trench_grounds_are_planned_and_refused_where_they_cannot_be_built(p
     assert "sbp4" in plan_thesis.study_refusal("trench")
 
 
+def test_each_layer_id_has_its_spec_and_no_other(plan, plan_thesis):
+    """Rule layer_eigen takes a layer's numbers from the plan (the id is never parsed
+    back): every id the plan asks for has the spec it was made from."""
+    import railvib.naming as naming
+
+    for p in (plan, plan_thesis):
+        specs = p.layer_specs()
+        asked = {p.base_layer_id(k, i) for k, e in p.grounds.items() if p.trench_problem(k) is None
+                 for i in range(len(e["sets"]))}
+        asked |= set(rvplan.mesh_study_layers(p.cfg).values())
+        assert set(specs) == asked
+        for layer_id, spec in specs.items():
+            assert naming.layer_id(spec) == layer_id and p.layer_spec(layer_id) == spec
+    with pytest.raises(ValueError, match=r"layer 'L1x1x1_h1x1x1_E1_nu0.3_rho1_f1' is not a layer analysis"):
+        plan.layer_spec("L1x1x1_h1x1x1_E1_nu0.3_rho1_f1")
+
+
 def test_unknown_names_are_refused_with_the_known_ones(plan):
     with pytest.raises(PlanError, match=r"unknown study 'nope' \(no cases in the config\); the studies with "
                                         r"cases: \[.*'reference'"):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from railvib import eigen, progress
+from railvib.material import Material
 from railvib.soil import layer_modes
 
 
@@ -49,21 +50,24 @@ def test_every_slice_line_says_what_is_left():
 
 def test_layer_classes_report_elapsed_and_left():
     lines = []
-    layer_modes((3.0, 4.0, 2.0), (0.5, 0.5, 0.4), 1.5e8, 0.3, 2000.0, 70.0, progress=lines.append)
+    layer_modes(size_m=(3.0, 4.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(1.5e8, 0.3, 2000.0),
+                f_max_hz=70.0, progress=lines.append)
     done = [ln for ln in lines if "classes done" in ln]
     assert len(done) == 8
     assert done[-1].split(";")[1].startswith(" 8 of 8 classes done") and "elapsed, about" in done[-1]
 
 
 def test_enriched_layer_classes_report_elapsed_and_left():
-    from railvib.enrich import enriched_layer_modes
+    from railvib.enrich import Enrichment
 
     lines = []
-    enriched_layer_modes((6.0, 5.0, 2.0), (0.5, 0.5, 0.4), 1.0e8, 0.3, 2000.0, 60.0, constraint_spacing_m=1.0,
-                         progress=lines.append)
+    kw = dict(size_m=(6.0, 5.0, 2.0), spacing_m=(0.5, 0.5, 0.4), material=Material(1.0e8, 0.3, 2000.0), f_max_hz=60.0,
+              enrichment=Enrichment(constraint_spacing_m=1.0))
+    layer_modes(**kw, progress=lines.append)
     done = [ln for ln in lines if "classes done" in ln]
-    assert len(done) == 8 and done[-1].startswith("8 of 8 classes done") and "elapsed, about" in done[-1]
-    enriched_layer_modes((6.0, 5.0, 2.0), (0.5, 0.5, 0.4), 1.0e8, 0.3, 2000.0, 60.0, constraint_spacing_m=1.0)
+    assert len(done) == 8
+    assert done[-1].split(";")[1].startswith(" 8 of 8 classes done") and "elapsed, about" in done[-1]
+    layer_modes(**kw)
 
 
 def test_a_dense_eigenproblem_says_how_long_it_should_take():

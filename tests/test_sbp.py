@@ -10,6 +10,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from railvib import fdgrid, sbp
+from railvib.material import Material
 from railvib.soil import face_groups, face_operator, grid_band, layer_modes
 from reference.ritz_block import ritz_block_modes
 
@@ -67,7 +68,7 @@ E, NU, RHO = 150e6, 0.25, 2000.0
 def block():
     """The free 12 x 10 x 8 m block of issue 19 at 1 m cells."""
     grid = fdgrid.Grid.from_size((12.0, 10.0, 8.0), (1.0, 1.0, 1.0), scheme="sbp4")
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     return grid, k, m
 
 
@@ -120,7 +121,7 @@ def test_face_dofs_are_grid_dofs_with_their_mass(block):
 
 def test_receptance_between_two_points_is_reciprocal():
     grid = fdgrid.Grid.from_size((9.0, 8.0, 8.0), (1.0, 1.0, 1.0), scheme="sbp4")
-    k, m = fdgrid.system_matrices(grid, E, NU, RHO)
+    k, m = fdgrid.system_matrices(grid, Material(E, NU, RHO))
     xyz, comp = grid.coords()
     omega = 2 * math.pi * 7.0
     c_damp = 1e-4 * k                          # stiffness-proportional damping
@@ -151,7 +152,8 @@ def test_box_modes_match_rayleigh_ritz_within_half_a_percent(ritz_cube):
     """At 10 cells (>= 10 points per S wavelength for these modes) every one of the
     lowest 30 elastic modes is within 0.5 % (measured 0.36 %; W-AFDA 0.10 %)."""
     h = 0.3
-    fd = layer_modes(SIZE, (h, h, h), 200e6, 0.3, 2000.0, 1.02 * ritz_cube.freq_hz[35], scheme="sbp4")
+    fd = layer_modes(size_m=SIZE, spacing_m=(h, h, h), material=Material(200e6, 0.3, 2000.0),
+                     f_max_hz=1.02 * ritz_cube.freq_hz[35], scheme="sbp4")
     assert fd.attrs["health"]["rigid_modes"] == 6
     assert fd.left_shapes is None and fd.is_symmetric       # stored once: left = right
     ref = ritz_cube.freq_hz[6:36]
@@ -167,7 +169,8 @@ def test_box_modes_converge_at_the_observed_order(ritz_cube):
     hs, errs = [], []
     for n in (8, 10, 12):
         h = 3.0 / n
-        fd = layer_modes(SIZE, (h, h, h), 200e6, 0.3, 2000.0, 1.05 * ritz_cube.freq_hz[35], scheme="sbp4")
+        fd = layer_modes(size_m=SIZE, spacing_m=(h, h, h), material=Material(200e6, 0.3, 2000.0),
+                         f_max_hz=1.05 * ritz_cube.freq_hz[35], scheme="sbp4")
         hs.append(h)
         errs.append(np.sqrt(np.mean(((fd.freq_hz[6:36] - ref) / ref) ** 2)))
     order = np.polyfit(np.log(hs), np.log(errs), 1)[0]

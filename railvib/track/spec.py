@@ -34,6 +34,8 @@ import copy
 import math
 from dataclasses import dataclass, field
 
+from railvib.material import Material
+
 # ---------------------------------------------------------------- thesis tables
 #: Table 7-9: rail section area (m^2) and vertical bending inertia (m^4).
 RAIL_PROFILES = {
@@ -171,34 +173,12 @@ def _check_keys(section: str, d: dict, allowed) -> None:
         raise ValueError(f"{section}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
 
 
-@dataclass(frozen=True)
-class Material:
-    """Isotropic linear elastic material (Pa, -, kg/m^3)."""
-
-    youngs_modulus_pa: float
-    poisson_ratio: float
-    density_kg_m3: float
-
-    @property
-    def lame(self) -> tuple[float, float]:
-        """Lame parameters (lambda, mu) in Pa."""
-        e, nu = self.youngs_modulus_pa, self.poisson_ratio
-        return e * nu / ((1 + nu) * (1 - 2 * nu)), e / (2 * (1 + nu))
-
-    @property
-    def shear_wave_speed_m_s(self) -> float:
-        return math.sqrt(self.lame[1] / self.density_kg_m3)
-
-    @property
-    def p_wave_speed_m_s(self) -> float:
-        lam, mu = self.lame
-        return math.sqrt((lam + 2 * mu) / self.density_kg_m3)
-
-    @classmethod
-    def from_dict(cls, section: str, d: dict) -> "Material":
-        return cls(_num(section, d, "youngs_modulus_pa"),
-                   _num(section, d, "poisson_ratio", -1.0, 0.499, lo_open=True),
-                   _num(section, d, "density_kg_m3"))
+def _material(section: str, d: dict) -> Material:
+    """The :class:`railvib.material.Material` of a config entry, each value checked with
+    its key named (Poisson's ratio in (-1, 0.499])."""
+    return Material(_num(section, d, "youngs_modulus_pa"),
+                    _num(section, d, "poisson_ratio", -1.0, 0.499, lo_open=True),
+                    _num(section, d, "density_kg_m3"))
 
 
 @dataclass(frozen=True)
@@ -404,7 +384,7 @@ def _parse_layers(layers, sleeper_width) -> tuple:
         _check_keys(si, ly, keys)
         name = str(ly.get("name", f"layer{i}"))
         out.append(Layer(name, _num(si, ly, "height_m", 0.0, 50.0), _num(si, ly, "top_width_m", 0.0, 200.0),
-                         _num(si, ly, "bottom_width_m", 0.0, 200.0), Material.from_dict(si, ly)))
+                         _num(si, ly, "bottom_width_m", 0.0, 200.0), _material(si, ly)))
     if out[0].top_width_m < sleeper_width - 1e-9:
         raise ValueError(f"{s}[0].top_width_m = {out[0].top_width_m!r} must be at least "
                          f"sleeper_width_m = {sleeper_width!r} (sleepers rest on the top layer)")
@@ -457,7 +437,7 @@ def _parse_embankment(d, bottom_layer: Layer, length, h) -> Embankment | None:
     for y in ry:
         if not 0.0 <= y <= length:
             raise ValueError(f"{s}.receiver_y_m contains {y!r}, outside [0, {length:g}] m")
-    return Embankment(height, top, bottom, Material.from_dict(s, d), hm, rx, ry)
+    return Embankment(height, top, bottom, _material(s, d), hm, rx, ry)
 
 
 __all__ = ["DEFAULT_TRACK", "VALIDATION_TRACK", "RAIL_PROFILES", "RAIL_PADS", "UNDER_SLEEPER_PADS",

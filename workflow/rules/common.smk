@@ -59,6 +59,12 @@ def mesh_study_layers():
     return rvplan.mesh_study_layers(config)
 
 
+def layer_spec(layer):
+    """The naming.LayerSpec of a layer id the config asks for (rule layer_eigen gets its
+    numbers from here; the id is never parsed back)."""
+    return PLAN.layer_spec(layer)
+
+
 def layer_file(layer):
     return f"results/layers/{layer}.h5"
 
@@ -130,6 +136,10 @@ def ground_entry(key):
 
 def base_layer_id(key, i):
     return PLAN.base_layer_id(key, i)
+
+
+def base_layer_spec(key, i):
+    return PLAN.base_layer_spec(key, i)
 
 
 def scale_params(wc):

@@ -3,8 +3,9 @@
 
 rule layer_eigen:
     """Free-free modes (f <= f_max, six rigid modes included) of one layer by the
-    4th-order staggered W-AFDA finite differences. The file name carries geometry,
-    mesh, material and band (railvib.naming), so studies share it."""
+    4th-order staggered finite differences, enriched when the spec says so. The file
+    name carries geometry, mesh, material and band (railvib.naming), so studies share
+    it; the spec's numbers come from the config (layer_spec), not from the name."""
     output:
         "results/layers/{layer}.h5",
     log:
@@ -12,7 +13,7 @@ rule layer_eigen:
     params:
         section=section_layer_eigen,
         expect=expected_inputs,
-        spec=lambda wc: naming.parse_layer_id(wc.layer).as_dict(),
+        spec=lambda wc: layer_spec(wc.layer).as_dict(),
         solver=solver_options(),
         code=STAGE_CODE["layer_eigen"],
     threads: stage_threads("layer_eigen")

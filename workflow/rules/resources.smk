@@ -7,10 +7,6 @@
 from railvib import resources as rvres  # noqa: E402
 
 
-def _layer_spec(layer_id):
-    return naming.parse_layer_id(layer_id).as_dict()
-
-
 def _ground_key(wc):
     """The ground of a job: its own wildcard, or the one of its system's ground file."""
     if hasattr(wc, "ground"):
@@ -29,7 +25,7 @@ def _ground_sizes(key):
                 nz_cells_per_layer=gm["nz_cells_per_layer"], fd_scheme=fd_scheme(),
                 f_fix_hz=gm["f_max_hz"]["ground_fixing"], f_couple_hz=gm["f_max_hz"]["ground_coupling"],
                 materials=layers)
-    specs = [_layer_spec(base_layer_id(key, i)) for i in range(len(entry["sets"]))]
+    specs = [base_layer_spec(key, i).as_dict() for i in range(len(entry["sets"]))]
     return specs, mesh, rvres.ground_sizes(specs, mesh, ground_held())
 
 
@@ -56,9 +52,9 @@ def stage_request(stage, wc):
     """The rvres.Request of one job of a heavy stage (its wildcards wc)."""
     threads = solver_threads()
     if stage == "layer_eigen":
-        return rvres.layer_eigen(_layer_spec(wc.layer), threads)
+        return rvres.layer_eigen(layer_spec(wc.layer).as_dict(), threads)
     if stage == "scale_layer":
-        return rvres.scale_layer(_layer_spec(base_layer_id(wc.ground, int(wc.i) - 1)))
+        return rvres.scale_layer(base_layer_spec(wc.ground, int(wc.i) - 1).as_dict())
     if stage in ("couple_ground", "fix_ground"):
         specs, mesh, _ = _ground_sizes(wc.ground)
         return rvres.couple_or_fix_ground(specs, mesh, ground_held(), stage, threads)

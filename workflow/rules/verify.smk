@@ -24,7 +24,7 @@ STAGE_WILDCARDS = {"fix_ground": {"ground": FIXED_GROUNDS_RE}, "scale_ground": {
 
 # ------------------------------------------------------------------ each stage's config section
 def section_layer_eigen(wc):
-    return dict(spec=naming.parse_layer_id(wc.layer).as_dict(), solver=solver_options())
+    return dict(spec=layer_spec(wc.layer).as_dict(), solver=solver_options())
 
 
 def section_scale_layer(wc):
