@@ -31,7 +31,7 @@
 #   soils               <soil>: {source, description, rayleigh_alpha_1_s,
 #                         layers: [{name, thickness_m, youngs_modulus_pa, poisson_ratio,
 #                                   density_kg_m3, rayleigh_beta_s}, ...] (top to bottom),
-#                         original_profile: [{thickness_m, s_wave_speed_m_s,
+#                         original_profile: [{thickness_m, shear_wave_speed_m_s,
 #                                             p_wave_speed_m_s}, ...] (Ch. 6 only)}
 #   tracks              layouts.<track>: {source, gauge_m, rayleigh_alpha_1_s,
 #                         rayleigh_beta_s, rail, rail_pad, sleeper, ballast,
@@ -267,12 +267,12 @@ soils:
         density_kg_m3: 2000.0
         rayleigh_beta_s: 4.0e-4
     original_profile:                 # Table 6-1, left half (informative; thickness null = half space)
-      - {thickness_m: 1.3, s_wave_speed_m_s: 142.0, p_wave_speed_m_s: 280.0}
-      - {thickness_m: 1.3, s_wave_speed_m_s: 162.0, p_wave_speed_m_s: 280.0}
-      - {thickness_m: 1.2, s_wave_speed_m_s: 157.0, p_wave_speed_m_s: 280.0}
-      - {thickness_m: 1.8, s_wave_speed_m_s: 280.0, p_wave_speed_m_s: 520.0}
-      - {thickness_m: 3.4, s_wave_speed_m_s: 330.0, p_wave_speed_m_s: 520.0}
-      - {thickness_m: null, s_wave_speed_m_s: 598.0, p_wave_speed_m_s: 940.0}
+      - {thickness_m: 1.3, shear_wave_speed_m_s: 142.0, p_wave_speed_m_s: 280.0}
+      - {thickness_m: 1.3, shear_wave_speed_m_s: 162.0, p_wave_speed_m_s: 280.0}
+      - {thickness_m: 1.2, shear_wave_speed_m_s: 157.0, p_wave_speed_m_s: 280.0}
+      - {thickness_m: 1.8, shear_wave_speed_m_s: 280.0, p_wave_speed_m_s: 520.0}
+      - {thickness_m: 3.4, shear_wave_speed_m_s: 330.0, p_wave_speed_m_s: 520.0}
+      - {thickness_m: null, shear_wave_speed_m_s: 598.0, p_wave_speed_m_s: 940.0}
 
   mevergnies_2005:
     source: "Table 6-5"
@@ -298,9 +298,9 @@ soils:
         density_kg_m3: 2000.0
         rayleigh_beta_s: 4.0e-4
     original_profile:                 # Table 6-5, left half (informative; thickness null = half space)
-      - {thickness_m: 2.7, s_wave_speed_m_s: 177.0, p_wave_speed_m_s: 330.0}
-      - {thickness_m: 3.9, s_wave_speed_m_s: 209.0, p_wave_speed_m_s: 391.0}
-      - {thickness_m: null, s_wave_speed_m_s: 356.0, p_wave_speed_m_s: 666.0}
+      - {thickness_m: 2.7, shear_wave_speed_m_s: 177.0, p_wave_speed_m_s: 330.0}
+      - {thickness_m: 3.9, shear_wave_speed_m_s: 209.0, p_wave_speed_m_s: 391.0}
+      - {thickness_m: null, shear_wave_speed_m_s: 356.0, p_wave_speed_m_s: 666.0}
 
 # Ballasted tracks (Sec. 5.3 FE model). Widths are full widths across the track (the
 # half model takes half of each); sleeper width_m is its length across the track (x),

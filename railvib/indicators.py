@@ -1,6 +1,6 @@
 """Vibration indicators of thesis Sec. 2.5: PPV, KB_F(t), KB_F,max, VdB, band levels.
 
-All inputs are particle-velocity histories ``v`` in m/s, sampled uniformly at ``fs``
+All inputs are particle-velocity histories ``v`` in m/s, sampled uniformly at ``sampling_rate_hz``
 Hz, as a 1-D array of shape ``(n_t,)`` or a stack of shape ``(..., n_t)`` (time on the
 last axis; every leading index is an independent signal, e.g. a receiver).
 
@@ -29,7 +29,7 @@ Discretisation (documented choices)
 -----------------------------------
 - The 5.6 Hz high-pass ``H(s) = s / (s + w0)`` is discretised by the bilinear
   transform with frequency pre-warping at ``f0``, so the digital filter matches the
-  analogue magnitude exactly at DC, at ``f0`` (-3 dB) and at Nyquist; below ``fs/10``
+  analogue magnitude exactly at DC, at ``f0`` (-3 dB) and at Nyquist; below ``sampling_rate_hz/10``
   the magnitude error is below 0.02 dB (see :func:`kb_highpass_response`).
 - The running RMS is computed with the exact solution of Eq. (9) for a squared
   signal that is piecewise linear between samples (first-order hold):
@@ -143,58 +143,61 @@ def kb_weighting(freq_hz, f0_hz: float = KB_F0_HZ) -> np.ndarray:
     return f / np.sqrt(f * f + f0 * f0)
 
 
-def kb_highpass_coefficients(fs: float, f0_hz: float = KB_F0_HZ) -> tuple[np.ndarray, np.ndarray]:
-    """Digital coefficients ``(b, a)`` of the KB high-pass at sampling rate ``fs``.
+def kb_highpass_coefficients(sampling_rate_hz: float,
+                             f0_hz: float = KB_F0_HZ) -> tuple[np.ndarray, np.ndarray]:
+    """Digital coefficients ``(b, a)`` of the KB high-pass at sampling rate ``sampling_rate_hz``.
 
     Bilinear transform of ``H(s) = s / (s + w0)`` pre-warped at ``f0``:
-    with ``K = tan(pi f0 / fs)``, ``b = [1, -1] / (1 + K)``, ``a = [1, (K - 1)/(K + 1)]``.
+    with ``K = tan(pi f0 / sampling_rate_hz)``, ``b = [1, -1] / (1 + K)``,
+    ``a = [1, (K - 1)/(K + 1)]``.
 
     Parameters
     ----------
-    fs : float
+    sampling_rate_hz : float
         Sampling rate in Hz; must exceed ``2 f0``.
     f0_hz : float
         Corner frequency in Hz.
     """
-    fs = _check_positive(fs, "fs")
+    sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     f0 = _check_positive(f0_hz, "f0_hz")
-    if fs <= 2.0 * f0:
-        raise ValueError(f"fs must exceed twice the KB corner frequency ({2 * f0} Hz); got fs={fs}")
-    k = np.tan(np.pi * f0 / fs)
+    if sampling_rate_hz <= 2.0 * f0:
+        raise ValueError(f"sampling_rate_hz must exceed twice the KB corner frequency ({2 * f0} Hz); "
+                         f"got sampling_rate_hz={sampling_rate_hz}")
+    k = np.tan(np.pi * f0 / sampling_rate_hz)
     b = np.array([1.0, -1.0]) / (1.0 + k)
     a = np.array([1.0, (k - 1.0) / (k + 1.0)])
     return b, a
 
 
-def kb_highpass_response(freq_hz, fs: float, f0_hz: float = KB_F0_HZ) -> np.ndarray:
+def kb_highpass_response(freq_hz, sampling_rate_hz: float, f0_hz: float = KB_F0_HZ) -> np.ndarray:
     """Complex frequency response of the digital KB high-pass used by :func:`kb_weighted`.
 
     Parameters
     ----------
     freq_hz : array_like
-        Frequencies in Hz, ``0 <= f <= fs/2``.
-    fs : float
+        Frequencies in Hz, ``0 <= f <= sampling_rate_hz/2``.
+    sampling_rate_hz : float
         Sampling rate in Hz.
 
     Returns
     -------
     ndarray of complex
-        ``H(exp(i 2 pi f / fs))``; its magnitude approximates :func:`kb_weighting`.
+        ``H(exp(i 2 pi f / sampling_rate_hz))``; its magnitude approximates :func:`kb_weighting`.
     """
-    b, a = kb_highpass_coefficients(fs, f0_hz)
+    b, a = kb_highpass_coefficients(sampling_rate_hz, f0_hz)
     f = np.asarray(freq_hz, dtype=float)
-    _, h = signal.freqz(b, a, worN=np.atleast_1d(f).ravel(), fs=fs)
+    _, h = signal.freqz(b, a, worN=np.atleast_1d(f).ravel(), fs=sampling_rate_hz)
     return h.reshape(f.shape)
 
 
-def kb_weighted(v, fs: float, f0_hz: float = KB_F0_HZ) -> np.ndarray:
+def kb_weighted(v, sampling_rate_hz: float, f0_hz: float = KB_F0_HZ) -> np.ndarray:
     """KB(t): the velocity weighted by the DIN 4150-2 high-pass (thesis Eq. 10).
 
     Parameters
     ----------
     v : array_like, shape (..., n_t)
         Velocity in m/s.
-    fs : float
+    sampling_rate_hz : float
         Sampling rate in Hz.
 
     Returns
@@ -203,11 +206,11 @@ def kb_weighted(v, fs: float, f0_hz: float = KB_F0_HZ) -> np.ndarray:
         Weighted velocity KB(t) in m/s (the filter starts from rest at t = 0).
     """
     arr = _as_signal(v, min_samples=2)
-    b, a = kb_highpass_coefficients(fs, f0_hz)
+    b, a = kb_highpass_coefficients(sampling_rate_hz, f0_hz)
     return signal.lfilter(b, a, arr, axis=-1)
 
 
-def running_rms(x, fs: float, tau_s: float) -> np.ndarray:
+def running_rms(x, sampling_rate_hz: float, tau_s: float) -> np.ndarray:
     """Exponential running RMS, thesis Eq. (9): ``sqrt((1/tau) int_0^t x^2 e^{-(t-s)/tau} ds)``.
 
     Exact for ``x^2`` piecewise linear between samples (see the module docstring).
@@ -216,7 +219,7 @@ def running_rms(x, fs: float, tau_s: float) -> np.ndarray:
     ----------
     x : array_like, shape (..., n_t)
         Signal (e.g. KB(t) in m/s).
-    fs : float
+    sampling_rate_hz : float
         Sampling rate in Hz.
     tau_s : float
         Time constant in s.
@@ -227,9 +230,9 @@ def running_rms(x, fs: float, tau_s: float) -> np.ndarray:
         Running RMS in the unit of ``x``; 0 at t = 0.
     """
     arr = _as_signal(x, name="x", min_samples=2)
-    fs = _check_positive(fs, "fs")
+    sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     tau = _check_positive(tau_s, "tau_s")
-    dt = 1.0 / fs
+    dt = 1.0 / sampling_rate_hz
     a = np.exp(-dt / tau)
     g = (tau / dt) * (-np.expm1(-dt / tau))  # (tau/dt)(1 - a), accurate for dt << tau
     b0, b1 = 1.0 - g, g - a
@@ -241,14 +244,14 @@ def running_rms(x, fs: float, tau_s: float) -> np.ndarray:
     return np.sqrt(np.maximum(y, 0.0))
 
 
-def kb_f(v, fs: float, tau_s: float = KB_TAU_S, f0_hz: float = KB_F0_HZ) -> np.ndarray:
+def kb_f(v, sampling_rate_hz: float, tau_s: float = KB_TAU_S, f0_hz: float = KB_F0_HZ) -> np.ndarray:
     """KB_F(t) history of DIN 4150-2 (thesis Eqs. 9-10).
 
     Parameters
     ----------
     v : array_like, shape (..., n_t)
-        Velocity in m/s, sampled at ``fs``; at least 2 samples.
-    fs : float
+        Velocity in m/s, sampled at ``sampling_rate_hz``; at least 2 samples.
+    sampling_rate_hz : float
         Sampling rate in Hz (> 2 f0).
     tau_s : float
         Running-RMS time constant in s, default 0.125 s ("fast").
@@ -263,24 +266,25 @@ def kb_f(v, fs: float, tau_s: float = KB_TAU_S, f0_hz: float = KB_F0_HZ) -> np.n
     Raises
     ------
     ValueError
-        For ``fs <= 0`` (or ``fs <= 2 f0``), fewer than 2 samples or non-finite data.
+        For ``sampling_rate_hz <= 0`` (or ``<= 2 f0``), fewer than 2 samples or non-finite
+        data.
     """
-    return running_rms(kb_weighted(v, fs, f0_hz), fs, tau_s)
+    return running_rms(kb_weighted(v, sampling_rate_hz, f0_hz), sampling_rate_hz, tau_s)
 
 
-def kb_f_max(v, fs: float, tau_s: float = KB_TAU_S, f0_hz: float = KB_F0_HZ):
+def kb_f_max(v, sampling_rate_hz: float, tau_s: float = KB_TAU_S, f0_hz: float = KB_F0_HZ):
     """KB_F,max = max_t KB_F(t), thesis Eq. (11), in m/s; shape (...) or float.
 
     For a steady sinusoid of amplitude ``a`` at ``f`` the exponential RMS ripples at
     ``2f``; its maximum is ``a |H(f)| / sqrt(2) * sqrt(1 + 1/sqrt(1 + (4 pi f tau)^2))``,
     which tends to ``a |H(f)| / sqrt(2)`` at high ``f`` (within 1 % above 32 Hz).
     """
-    out = np.max(kb_f(v, fs, tau_s, f0_hz), axis=-1)
+    out = np.max(kb_f(v, sampling_rate_hz, tau_s, f0_hz), axis=-1)
     return float(out) if out.ndim == 0 else out
 
 
 # ---------------------------------------------------------------- VdB
-def vdb(v, fs: float, v_ref: float = FTA_V_REF_M_S, averaging_s: float = 1.0,
+def vdb(v, sampling_rate_hz: float, v_ref: float = FTA_V_REF_M_S, averaging_s: float = 1.0,
         averaging: str = "exponential"):
     """Maximum running-RMS velocity level L_v (VdB), thesis Eq. (13).
 
@@ -291,7 +295,7 @@ def vdb(v, fs: float, v_ref: float = FTA_V_REF_M_S, averaging_s: float = 1.0,
     ----------
     v : array_like, shape (..., n_t)
         Velocity in m/s.
-    fs : float
+    sampling_rate_hz : float
         Sampling rate in Hz.
     v_ref : float
         Reference velocity in m/s. Default: US FTA, 1 micro-inch/s = 2.54e-8 m/s.
@@ -311,13 +315,13 @@ def vdb(v, fs: float, v_ref: float = FTA_V_REF_M_S, averaging_s: float = 1.0,
         Level in dB re ``v_ref``; ``-inf`` for an all-zero signal.
     """
     arr = _as_signal(v, min_samples=2)
-    fs = _check_positive(fs, "fs")
+    sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     v_ref = _check_positive(v_ref, "v_ref")
     t_avg = _check_positive(averaging_s, "averaging_s")
     if averaging == "exponential":
-        rms = running_rms(arr, fs, t_avg)
+        rms = running_rms(arr, sampling_rate_hz, t_avg)
     elif averaging == "linear":
-        n_win = max(1, int(round(t_avg * fs)))
+        n_win = max(1, int(round(t_avg * sampling_rate_hz)))
         csum = np.cumsum(arr * arr, axis=-1)
         shifted = np.zeros_like(csum)
         if n_win < arr.shape[-1]:
@@ -339,8 +343,8 @@ def _nominal_label(f_exact: float) -> float:
     return float(round(nominal * 10.0 ** decade, 10))
 
 
-def third_octave_bands(f_min: float = 1.0, f_max: float = 80.0):
-    """IEC 61260-1 base-10 one-third-octave bands whose nominal centres span [f_min, f_max].
+def third_octave_bands(f_min_hz: float = 1.0, f_max_hz: float = 80.0):
+    """IEC 61260-1 base-10 one-third-octave bands whose nominal centres span [f_min_hz, f_max_hz].
 
     Returns
     -------
@@ -351,13 +355,13 @@ def third_octave_bands(f_min: float = 1.0, f_max: float = 80.0):
     edges_hz : ndarray, shape (n_bands, 2)
         Lower and upper band edges ``center * 10^(-+1/20)`` Hz.
     """
-    f_min = _check_positive(f_min, "f_min")
-    f_max = _check_positive(f_max, "f_max")
-    if f_max < f_min:
-        raise ValueError(f"f_max must be >= f_min; got f_min={f_min}, f_max={f_max}")
+    f_min_hz = _check_positive(f_min_hz, "f_min_hz")
+    f_max_hz = _check_positive(f_max_hz, "f_max_hz")
+    if f_max_hz < f_min_hz:
+        raise ValueError(f"f_max_hz must be >= f_min_hz; got f_min_hz={f_min_hz}, f_max_hz={f_max_hz}")
     # band index x relative to 1 kHz: f_m = 1000 G^(x/3); round to the nearest band
-    x_lo = int(np.round(3.0 * np.log10(f_min / 1000.0) / 0.3))
-    x_hi = int(np.round(3.0 * np.log10(f_max / 1000.0) / 0.3))
+    x_lo = int(np.round(3.0 * np.log10(f_min_hz / 1000.0) / 0.3))
+    x_hi = int(np.round(3.0 * np.log10(f_max_hz / 1000.0) / 0.3))
     x = np.arange(x_lo, x_hi + 1)
     center = 1000.0 * _G10 ** (x / 3.0)
     edges = np.stack([center * _G10 ** (-1.0 / 6.0), center * _G10 ** (1.0 / 6.0)], axis=-1)
@@ -393,13 +397,13 @@ class ThirdOctaveLevels:
     v_ref: float
 
 
-def third_octave_levels(v, fs: float, f_min: float = 1.0, f_max: float = 80.0,
+def third_octave_levels(v, sampling_rate_hz: float, f_min_hz: float = 1.0, f_max_hz: float = 80.0,
                         v_ref: float = FTA_V_REF_M_S) -> ThirdOctaveLevels:
     """One-third-octave band velocity levels (thesis Sec. 2.5, "VdB in 1/3-octave bands").
 
     Band RMS by FFT band integration over the whole record (module docstring): the
     mean-square velocity of a band is the sum of the one-sided power spectrum
-    ``|V_k|^2 / n^2`` (doubled for ``0 < f_k < fs/2``) over the bins with
+    ``|V_k|^2 / n^2`` (doubled for ``0 < f_k < sampling_rate_hz/2``) over the bins with
     ``f_lower <= f_k < f_upper``. The sum over all bins equals the record's mean square
     (Parseval). For a running-maximum level per band, band-pass the signal first.
 
@@ -407,9 +411,9 @@ def third_octave_levels(v, fs: float, f_min: float = 1.0, f_max: float = 80.0,
     ----------
     v : array_like, shape (..., n_t)
         Velocity in m/s.
-    fs : float
-        Sampling rate in Hz; the top band edge must lie below ``fs/2``.
-    f_min, f_max : float
+    sampling_rate_hz : float
+        Sampling rate in Hz; the top band edge must lie below ``sampling_rate_hz/2``.
+    f_min_hz, f_max_hz : float
         Nominal centre of the lowest and highest band in Hz (default 1 to 80 Hz).
     v_ref : float
         Reference velocity in m/s (default US FTA 2.54e-8 m/s).
@@ -421,30 +425,30 @@ def third_octave_levels(v, fs: float, f_min: float = 1.0, f_max: float = 80.0,
     Raises
     ------
     ValueError
-        If ``fs <= 0``, the top band reaches Nyquist, or the record is too short for
+        If ``sampling_rate_hz <= 0``, the top band reaches Nyquist, or the record is too short for
         the lowest band to contain an FFT bin.
     """
-    fs = _check_positive(fs, "fs")
+    sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     v_ref = _check_positive(v_ref, "v_ref")
     arr = _as_signal(v, min_samples=2)
-    nominal, center, edges = third_octave_bands(f_min, f_max)
-    if edges[-1, 1] >= fs / 2.0:
-        raise ValueError(f"fs={fs} Hz is too low: the {nominal[-1]:g} Hz band reaches "
-                         f"{edges[-1, 1]:.4g} Hz >= fs/2")
+    nominal, center, edges = third_octave_bands(f_min_hz, f_max_hz)
+    if edges[-1, 1] >= sampling_rate_hz / 2.0:
+        raise ValueError(f"sampling_rate_hz={sampling_rate_hz} Hz is too low: the {nominal[-1]:g} Hz band "
+                         f"reaches {edges[-1, 1]:.4g} Hz >= sampling_rate_hz/2")
     n = arr.shape[-1]
-    df = fs / n
+    df = sampling_rate_hz / n
     width_lo = edges[0, 1] - edges[0, 0]
     if df > width_lo:
-        n_need = int(np.ceil(fs / width_lo))
+        n_need = int(np.ceil(sampling_rate_hz / width_lo))
         raise ValueError(f"v is too short for the {nominal[0]:g} Hz band: n_t={n} samples "
                          f"(resolution {df:.4g} Hz > band width {width_lo:.4g} Hz); "
-                         f"need at least {n_need} samples ({n_need / fs:.3g} s)")
+                         f"need at least {n_need} samples ({n_need / sampling_rate_hz:.3g} s)")
     spec = np.fft.rfft(arr, axis=-1)
     power = np.abs(spec) ** 2 / n**2
     power[..., 1:] *= 2.0
     if n % 2 == 0:
         power[..., -1] /= 2.0  # the Nyquist bin is not doubled
-    freq = np.fft.rfftfreq(n, 1.0 / fs)
+    freq = np.fft.rfftfreq(n, 1.0 / sampling_rate_hz)
     ms = np.stack([power[..., (freq >= lo) & (freq < hi)].sum(axis=-1) for lo, hi in edges],
                   axis=-1)
     rms = np.sqrt(ms)
@@ -455,11 +459,11 @@ def third_octave_levels(v, fs: float, f_min: float = 1.0, f_max: float = 80.0,
 
 
 # ---------------------------------------------------------------- spectrum
-def velocity_spectrum(v, fs: float) -> tuple[np.ndarray, np.ndarray]:
+def velocity_spectrum(v, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """One-sided amplitude spectrum of a velocity record ("frequency content", Fig. 6-4).
 
-    ``V(f_k) = c_k * dt * |sum_n v_n exp(-2 pi i k n / n_t)|`` with ``dt = 1/fs`` and
-    ``c_k = 2`` for ``0 < f_k < fs/2`` (``1`` at DC and at Nyquist): the discrete
+    ``V(f_k) = c_k * dt * |sum_n v_n exp(-2 pi i k n / n_t)|`` with ``dt = 1/sampling_rate_hz`` and
+    ``c_k = 2`` for ``0 < f_k < sampling_rate_hz/2`` (``1`` at DC and at Nyquist): the discrete
     approximation of ``2 |V(f)|``, ``V(f)`` the continuous Fourier transform, so it has
     the unit (m/s)/Hz and is independent of the sampling rate for a transient.
 
@@ -467,7 +471,7 @@ def velocity_spectrum(v, fs: float) -> tuple[np.ndarray, np.ndarray]:
     ----------
     v : array_like, shape (..., n_t)
         Velocity in m/s.
-    fs : float
+    sampling_rate_hz : float
         Sampling rate in Hz.
 
     Returns
@@ -477,11 +481,11 @@ def velocity_spectrum(v, fs: float) -> tuple[np.ndarray, np.ndarray]:
     amplitude : ndarray, shape (..., n_t // 2 + 1)
         Amplitude in m/s / Hz.
     """
-    fs = _check_positive(fs, "fs")
+    sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     arr = _as_signal(v, min_samples=2)
     n = arr.shape[-1]
-    amp = np.abs(np.fft.rfft(arr, axis=-1)) / fs
+    amp = np.abs(np.fft.rfft(arr, axis=-1)) / sampling_rate_hz
     amp[..., 1:] *= 2.0
     if n % 2 == 0:
         amp[..., -1] /= 2.0
-    return np.fft.rfftfreq(n, 1.0 / fs), amp
+    return np.fft.rfftfreq(n, 1.0 / sampling_rate_hz), amp

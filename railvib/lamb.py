@@ -107,14 +107,14 @@ _SPECTRUM_TOL = 1e-6        # frequencies where |s F| < tol max|s F| are left ou
 # arrivals, the Ricker wavelet
 # ======================================================================================
 
-def arrival_times(r_m, vs_m_s: float, nu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def arrival_times(r_m, shear_wave_speed_m_s: float, nu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrival times in s of the P, S and Rayleigh waves along the surface.
 
     Parameters
     ----------
     r_m : float or array, shape (n_r,), m
         Distances from the load.
-    vs_m_s : m/s
+    shear_wave_speed_m_s : m/s
     nu : Poisson's ratio
 
     Returns
@@ -124,7 +124,7 @@ def arrival_times(r_m, vs_m_s: float, nu: float) -> tuple[np.ndarray, np.ndarray
         :func:`railvib.material.rayleigh_speed_ratio`).
     """
     r = _distances(r_m)
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
     nu = _poisson(nu)
     vp = vs * _vp_over_vs(nu)
     return r / vp, r / vs, r / (vs * rayleigh_speed_ratio(nu))
@@ -167,7 +167,7 @@ def ricker(t_s, f_c_hz: float, t0_s: float, amplitude_n: float = 1.0) -> np.ndar
 # the wavenumber integral
 # ======================================================================================
 
-def rayleigh_function(k_rad_m, omega_rad_s, vs_m_s: float, nu: float, *,
+def rayleigh_function(k_rad_m, omega_rad_s, shear_wave_speed_m_s: float, nu: float, *,
                       damping_ratio: float = 0.0) -> np.ndarray:
     """Rayleigh's denominator ``F(k) = (2 k^2 - k_s^2)^2 - 4 k^2 nu_a nu_b`` in 1/m^4.
 
@@ -182,7 +182,7 @@ def rayleigh_function(k_rad_m, omega_rad_s, vs_m_s: float, nu: float, *,
     k_rad_m : array, rad/m
         Horizontal wavenumbers (broadcast against ``omega_rad_s``).
     omega_rad_s : array, rad/s
-    vs_m_s : m/s
+    shear_wave_speed_m_s : m/s
     nu : Poisson's ratio
     damping_ratio : -
         Hysteretic damping ratio zeta of both wave types.
@@ -191,7 +191,7 @@ def rayleigh_function(k_rad_m, omega_rad_s, vs_m_s: float, nu: float, *,
     -------
     complex array, broadcast shape of ``k_rad_m`` and ``omega_rad_s``, 1/m^4
     """
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
     nu = _poisson(nu)
     zeta = _damping(damping_ratio)
     k = np.asarray(k_rad_m, dtype=complex)
@@ -203,7 +203,7 @@ def rayleigh_function(k_rad_m, omega_rad_s, vs_m_s: float, nu: float, *,
     return _rayleigh(k2, ks2, kp2, np.sqrt(k2 - kp2), np.sqrt(k2 - ks2))
 
 
-def surface_vertical_green(r_m, omega_rad_s, vs_m_s: float, nu: float, rho_kg_m3: float, *,
+def surface_vertical_green(r_m, omega_rad_s, shear_wave_speed_m_s: float, nu: float, density_kg_m3: float, *,
                            damping_ratio: float = 0.0) -> np.ndarray:
     """Vertical surface displacement per unit vertical point force, frequency domain.
 
@@ -234,9 +234,9 @@ def surface_vertical_green(r_m, omega_rad_s, vs_m_s: float, nu: float, rho_kg_m3
     omega_rad_s : float or array, shape (n_w,), rad/s
         Circular frequencies, ``Re >= 0`` and ``Im <= 0`` (complex frequencies of the
         exponential window method).
-    vs_m_s : m/s
+    shear_wave_speed_m_s : m/s
     nu : Poisson's ratio, -1 < nu < 0.5
-    rho_kg_m3 : kg/m^3
+    density_kg_m3 : kg/m^3
     damping_ratio : -
         Hysteretic damping ratio zeta (moduli times ``1 + 2 i zeta``, for ``Re omega >= 0``).
 
@@ -263,9 +263,9 @@ def surface_vertical_green(r_m, omega_rad_s, vs_m_s: float, nu: float, rho_kg_m3
     if bad.any():
         raise ValueError(f"omega_rad_s must be finite with Re >= 0 and Im <= 0 rad/s; got "
                          f"{w[bad][0]!r}")
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
     nu = _poisson(nu)
-    rho = positive(rho_kg_m3, "rho_kg_m3", "kg/m^3")
+    rho = positive(density_kg_m3, "density_kg_m3", "kg/m^3")
     zeta = _damping(damping_ratio)
     mu_c = rho * vs * vs * (1.0 + 2.0j * zeta)
     vs_c = vs * np.sqrt(1.0 + 2.0j * zeta)
@@ -298,7 +298,7 @@ def surface_vertical_green(r_m, omega_rad_s, vs_m_s: float, nu: float, rho_kg_m3
     return out
 
 
-def surface_vertical_velocity(r_m, t_s, force_n, vs_m_s: float, nu: float, rho_kg_m3: float, *,
+def surface_vertical_velocity(r_m, t_s, force_n, shear_wave_speed_m_s: float, nu: float, density_kg_m3: float, *,
                               damping_ratio: float = 0.0, f_max_hz: float | None = None) -> np.ndarray:
     """Vertical surface velocity in m/s for a vertical point force history, any nu.
 
@@ -322,9 +322,9 @@ def surface_vertical_velocity(r_m, t_s, force_n, vs_m_s: float, nu: float, rho_k
     force_n : array, shape (n_t,), N
         Vertical force history (downwards positive), zero before ``t[0]``. It is taken
         as band-limited (its samples are its Nyquist-rate description).
-    vs_m_s : m/s
+    shear_wave_speed_m_s : m/s
     nu : Poisson's ratio, -1 < nu < 0.5
-    rho_kg_m3 : kg/m^3
+    density_kg_m3 : kg/m^3
     damping_ratio : -
         Hysteretic damping ratio zeta of both wave types (default 0). Hysteretic damping
         is slightly non-causal; leave it 0 for comparisons before any reflection.
@@ -351,10 +351,10 @@ def surface_vertical_velocity(r_m, t_s, force_n, vs_m_s: float, nu: float, rho_k
     values, kappa_max = 6 max|k_s r| + 30: e.g. 0.3 s for 3 distances to 9 m and a
     12 Hz Ricker pulse in 2000 samples of 0.2 ms (f_max = 52 Hz, 84 frequencies).
     """
-    return _synthesise(r_m, t_s, force_n, vs_m_s, nu, rho_kg_m3, damping_ratio, f_max_hz, 1)
+    return _synthesise(r_m, t_s, force_n, shear_wave_speed_m_s, nu, density_kg_m3, damping_ratio, f_max_hz, 1)
 
 
-def surface_vertical_displacement(r_m, t_s, force_n, vs_m_s: float, nu: float, rho_kg_m3: float, *,
+def surface_vertical_displacement(r_m, t_s, force_n, shear_wave_speed_m_s: float, nu: float, density_kg_m3: float, *,
                                   damping_ratio: float = 0.0, f_max_hz: float | None = None) -> np.ndarray:
     """Vertical surface displacement in m for a vertical point force history, any nu.
 
@@ -367,14 +367,14 @@ def surface_vertical_displacement(r_m, t_s, force_n, vs_m_s: float, nu: float, r
     array, shape (n_r, n_t), m
         ``u_z(r_i, t_n)``, positive downwards (in the direction of the load).
     """
-    return _synthesise(r_m, t_s, force_n, vs_m_s, nu, rho_kg_m3, damping_ratio, f_max_hz, 0)
+    return _synthesise(r_m, t_s, force_n, shear_wave_speed_m_s, nu, density_kg_m3, damping_ratio, f_max_hz, 0)
 
 
-def _synthesise(r_m, t_s, force_n, vs_m_s, nu, rho_kg_m3, damping_ratio, f_max_hz, order):
+def _synthesise(r_m, t_s, force_n, shear_wave_speed_m_s, nu, density_kg_m3, damping_ratio, f_max_hz, order):
     r = _distances(r_m)
     t, dt = _time_grid(t_s)
     f = _force(force_n, t)
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
     n = t.size
     n_fft = scipy.fft.next_fast_len(_PAD * n, real=True)
     period = n_fft * dt
@@ -398,7 +398,7 @@ def _synthesise(r_m, t_s, force_n, vs_m_s, nu, rho_kg_m3, damping_ratio, f_max_h
             raise ValueError(f"f_max_hz must not exceed the Nyquist frequency {nyquist:g} Hz of t_s; "
                              f"got {f_max_hz!r}")
         n_keep = min(int(np.floor(fmax * period + 1e-9)) + 1, omega.size)
-    green = surface_vertical_green(r, omega[:n_keep], vs, nu, rho_kg_m3, damping_ratio=damping_ratio)
+    green = surface_vertical_green(r, omega[:n_keep], vs, nu, density_kg_m3, damping_ratio=damping_ratio)
     full = np.zeros((r.size, omega.size), dtype=complex)
     full[:, :n_keep] = green * spec[:n_keep] * (1j * omega[:n_keep]) ** order
     out = scipy.fft.irfft(full, n_fft, axis=1)[:, :n] / dt
@@ -458,7 +458,8 @@ def _contour(a_max: float):
 # Pekeris' closed form (nu = 1/4)
 # ======================================================================================
 
-def pekeris_step_displacement(r_m, t_s, vs_m_s: float, rho_kg_m3: float, force_n: float = 1.0) -> np.ndarray:
+def pekeris_step_displacement(r_m, t_s, shear_wave_speed_m_s: float, density_kg_m3: float,
+                              force_n: float = 1.0) -> np.ndarray:
     """Vertical surface displacement under a suddenly applied point force ``P H(t)``,
     Poisson's ratio 1/4 (Pekeris 1955).
 
@@ -485,8 +486,8 @@ def pekeris_step_displacement(r_m, t_s, vs_m_s: float, rho_kg_m3: float, force_n
     r_m : float or array, shape (n_r,), m
     t_s : float or array, shape (n_t,), s
         Times after the load is applied (any values; 0 for t < r / V_P).
-    vs_m_s : m/s
-    rho_kg_m3 : kg/m^3
+    shear_wave_speed_m_s : m/s
+    density_kg_m3 : kg/m^3
     force_n : N
         Magnitude P of the step.
 
@@ -498,14 +499,14 @@ def pekeris_step_displacement(r_m, t_s, vs_m_s: float, rho_kg_m3: float, force_n
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
     if t.ndim != 1 or not np.all(np.isfinite(t)):
         raise ValueError(f"t_s must be a finite scalar or 1-D array in s; got {t_s!r}")
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
-    rho = positive(rho_kg_m3, "rho_kg_m3", "kg/m^3")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
+    rho = positive(density_kg_m3, "density_kg_m3", "kg/m^3")
     mu = rho * vs * vs
     tau = vs * t[None, :] / r[:, None]
     return float(force_n) * _pekeris_w(tau) / (np.pi * mu * r[:, None])
 
 
-def pekeris_surface_displacement(r_m, t_s, force_n, vs_m_s: float, rho_kg_m3: float, *,
+def pekeris_surface_displacement(r_m, t_s, force_n, shear_wave_speed_m_s: float, density_kg_m3: float, *,
                                  oversample: int = 8) -> np.ndarray:
     """Vertical surface displacement in m for a force history, nu = 1/4 (Pekeris 1955).
 
@@ -530,8 +531,8 @@ def pekeris_surface_displacement(r_m, t_s, force_n, vs_m_s: float, rho_kg_m3: fl
         Uniform, increasing time grid.
     force_n : array, shape (n_t,), N
         Vertical force history, downwards positive, zero before ``t[0]``.
-    vs_m_s : m/s
-    rho_kg_m3 : kg/m^3
+    shear_wave_speed_m_s : m/s
+    density_kg_m3 : kg/m^3
     oversample : int >= 1
         Refinement of the time grid for the convolution (1: the samples, linearly
         interpolated).
@@ -540,10 +541,10 @@ def pekeris_surface_displacement(r_m, t_s, force_n, vs_m_s: float, rho_kg_m3: fl
     -------
     array, shape (n_r, n_t), m, positive downwards.
     """
-    return _pekeris_convolve(r_m, t_s, force_n, vs_m_s, rho_kg_m3, 0, oversample)
+    return _pekeris_convolve(r_m, t_s, force_n, shear_wave_speed_m_s, density_kg_m3, 0, oversample)
 
 
-def pekeris_surface_velocity(r_m, t_s, force_n, vs_m_s: float, rho_kg_m3: float, *,
+def pekeris_surface_velocity(r_m, t_s, force_n, shear_wave_speed_m_s: float, density_kg_m3: float, *,
                              oversample: int = 8) -> np.ndarray:
     """Vertical surface velocity in m/s for a force history, nu = 1/4 (Pekeris 1955).
 
@@ -563,15 +564,15 @@ def pekeris_surface_velocity(r_m, t_s, force_n, vs_m_s: float, rho_kg_m3: float,
     -------
     array, shape (n_r, n_t), m/s, positive downwards.
     """
-    return _pekeris_convolve(r_m, t_s, force_n, vs_m_s, rho_kg_m3, 1, oversample)
+    return _pekeris_convolve(r_m, t_s, force_n, shear_wave_speed_m_s, density_kg_m3, 1, oversample)
 
 
-def _pekeris_convolve(r_m, t_s, force_n, vs_m_s, rho_kg_m3, order, oversample):
+def _pekeris_convolve(r_m, t_s, force_n, shear_wave_speed_m_s, density_kg_m3, order, oversample):
     r = _distances(r_m)
     t, dt = _time_grid(t_s)
     f = _force(force_n, t)
-    vs = positive(vs_m_s, "vs_m_s", "m/s")
-    rho = positive(rho_kg_m3, "rho_kg_m3", "kg/m^3")
+    vs = positive(shear_wave_speed_m_s, "shear_wave_speed_m_s", "m/s")
+    rho = positive(density_kg_m3, "density_kg_m3", "kg/m^3")
     m = _oversample(oversample)
     mu = rho * vs * vs
     if m > 1:

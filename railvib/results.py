@@ -34,23 +34,23 @@ STUDY_COLUMNS = COLUMNS + HEALTH_COLUMNS
 DIRECTIONS = ("x", "y", "z")
 
 
-def _lowpass(v: np.ndarray, fs: float, order: int, f_hz: float) -> np.ndarray:
+def _lowpass(v: np.ndarray, sampling_rate_hz: float, order: int, f_hz: float) -> np.ndarray:
     from scipy import signal
 
-    if f_hz is None or f_hz >= 0.5 * fs:
+    if f_hz is None or f_hz >= 0.5 * sampling_rate_hz:
         return v
-    sos = signal.butter(int(order), float(f_hz), btype="low", fs=fs, output="sos")
+    sos = signal.butter(int(order), float(f_hz), btype="low", fs=sampling_rate_hz, output="sos")
     return signal.sosfilt(sos, v, axis=-1)
 
 
-def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, settings: dict,
+def indicator_rows(velocity_m_s: np.ndarray, sampling_rate_hz: float, distances_m, settings: dict,
                    case: str = "") -> list[dict]:
     """Indicator rows of one passage.
 
     Parameters
     ----------
     velocity_m_s : (n_receivers, 3, n_t) m/s
-    fs_hz : sampling rate, Hz
+    sampling_rate_hz : sampling rate, Hz
     distances_m : (n_receivers,) m
     settings : the config ``indicators`` section (kb_f: highpass_f0_hz, tau_s,
         lowpass_order, lowpass_hz; vdb: v_ref_m_s, averaging_s)
@@ -60,15 +60,15 @@ def indicator_rows(velocity_m_s: np.ndarray, fs_hz: float, distances_m, settings
     if v.ndim != 3 or v.shape[1] != 3:
         raise ValueError(f"velocity_m_s must have shape (n_receivers, 3, n_t); got {v.shape}")
     kb, vd = settings["kb_f"], settings["vdb"]
-    v = _lowpass(v, fs_hz, kb.get("lowpass_order", 4), kb.get("lowpass_hz"))
+    v = _lowpass(v, sampling_rate_hz, kb.get("lowpass_order", 4), kb.get("lowpass_hz"))
     rows = []
     for i, d in enumerate(distances_m):
         for c, name in enumerate(DIRECTIONS):
             s = v[i, c]
             rows.append({"case": case, "distance_m": float(d), "direction": name, "ppv_m_s": float(indicators.ppv(s)),
-                         "kbfmax_m_s": float(indicators.kb_f_max(s, fs_hz, tau_s=kb["tau_s"],
+                         "kbfmax_m_s": float(indicators.kb_f_max(s, sampling_rate_hz, tau_s=kb["tau_s"],
                                                                  f0_hz=kb["highpass_f0_hz"])),
-                         "vdb_db": float(indicators.vdb(s, fs_hz, v_ref=vd["v_ref_m_s"],
+                         "vdb_db": float(indicators.vdb(s, sampling_rate_hz, v_ref=vd["v_ref_m_s"],
                                                         averaging_s=vd["averaging_s"]))})
     return rows
 

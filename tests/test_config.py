@@ -328,7 +328,7 @@ def test_table_6_1_leuze_soil(cfg_default):
     assert _layers(cfg_default, "leuze_2012", "youngs_modulus_pa") == [115 * MPA, 450 * MPA, 1200 * MPA]
     assert _layers(cfg_default, "leuze_2012", "density_kg_m3") == [2000.0] * 3
     prof = cfg_default["soils"]["leuze_2012"]["original_profile"]
-    assert [p["s_wave_speed_m_s"] for p in prof] == [142.0, 162.0, 157.0, 280.0, 330.0, 598.0]
+    assert [p["shear_wave_speed_m_s"] for p in prof] == [142.0, 162.0, 157.0, 280.0, 330.0, 598.0]
     assert [p["p_wave_speed_m_s"] for p in prof] == [280.0, 280.0, 280.0, 520.0, 520.0, 940.0]
     # the approximation's layers 1 and 2 span the original sub-layers
     thick = [p["thickness_m"] for p in prof]
@@ -343,7 +343,7 @@ def test_table_6_5_mevergnies_soil(cfg_default):
     prof = cfg_default["soils"]["mevergnies_2005"]["original_profile"]
     for layer, p in zip(cfg_default["soils"]["mevergnies_2005"]["layers"], prof):
         vs = Material.from_mapping(layer).shear_wave_speed_m_s
-        assert vs == pytest.approx(p["s_wave_speed_m_s"], rel=0.01)
+        assert vs == pytest.approx(p["shear_wave_speed_m_s"], rel=0.01)
 
 
 def test_table_7_13_youngs_modulus_study(cfg_default):

@@ -172,11 +172,11 @@ def test_velocity_spectrum_of_gaussian_pulse():
 # ---------------------------------------------------------------- validation
 def test_bad_inputs_raise():
     v = _sine(1e-3, 10.0, 2.0)
-    with pytest.raises(ValueError, match=r"fs must be a positive finite number; got -1"):
+    with pytest.raises(ValueError, match=r"sampling_rate_hz must be a positive finite number; got -1"):
         ind.kb_f(v, -1.0)
-    with pytest.raises(ValueError, match=r"fs must be a positive finite number; got 0"):
+    with pytest.raises(ValueError, match=r"sampling_rate_hz must be a positive finite number; got 0"):
         ind.vdb(v, 0)
-    with pytest.raises(ValueError, match=r"fs must exceed twice .* got fs=10"):
+    with pytest.raises(ValueError, match=r"sampling_rate_hz must exceed twice .* got sampling_rate_hz=10"):
         ind.kb_f(v, 10.0)
     with pytest.raises(ValueError, match=r"v needs at least 2 samples .* shape \(1,\)"):
         ind.kb_f(np.array([1.0]), FS)
@@ -186,7 +186,7 @@ def test_bad_inputs_raise():
         ind.ppv(np.array([0.0, np.nan]))
     with pytest.raises(ValueError, match=r"v is too short for the 1 Hz band: n_t=4000"):
         ind.third_octave_levels(v, FS)
-    with pytest.raises(ValueError, match=r"fs=150.0 Hz is too low: the 80 Hz band"):
+    with pytest.raises(ValueError, match=r"sampling_rate_hz=150.0 Hz is too low: the 80 Hz band"):
         ind.third_octave_levels(np.zeros(3000), 150.0)
     with pytest.raises(ValueError, match=r"averaging must be 'exponential' or 'linear'; got 'box'"):
         ind.vdb(v, FS, averaging="box")

@@ -304,9 +304,9 @@ def test_bad_input_names_the_argument_and_the_value():
         lamb.surface_vertical_velocity([3.0, -1.5], t, f, VS, NU, RHO)
     with pytest.raises(ValueError, match=r"nu .*0\.5"):
         lamb.surface_vertical_velocity(3.0, t, f, VS, 0.5, RHO)
-    with pytest.raises(ValueError, match=r"vs_m_s .*-200"):
+    with pytest.raises(ValueError, match=r"shear_wave_speed_m_s .*-200"):
         lamb.pekeris_surface_velocity(3.0, t, f, -200.0, RHO)
-    with pytest.raises(ValueError, match=r"rho_kg_m3 .*'heavy'"):
+    with pytest.raises(ValueError, match=r"density_kg_m3 .*'heavy'"):
         lamb.surface_vertical_green(3.0, 1.0, VS, NU, "heavy")
     with pytest.raises(ValueError, match=r"omega_rad_s .*\(1\+2j\)"):
         lamb.surface_vertical_green(3.0, [1.0, 1 + 2j], VS, NU, RHO)

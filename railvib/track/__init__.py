@@ -7,8 +7,8 @@ returns its undamped modes as a :class:`railvib.modalset.ModalSet`.
 
 Public API
 ----------
-``track_modes(track, f_max) -> ModalSet``
-    Undamped modes up to ``f_max`` Hz on the kept DOFs (groups "rail",
+``track_modes(track, f_max_hz) -> ModalSet``
+    Undamped modes up to ``f_max_hz`` on the kept DOFs (groups "rail",
     "interface", "pad_sleeper", "under_sleeper_pad_top/_bottom",
     "under_ballast_mat_top/_bottom", "receivers").
 ``assemble_track(spec) -> (K, M, dofs)``

@@ -17,15 +17,15 @@ from railvib.track.spec import TrackSpec, sleeper_layout
 log = logging.getLogger(__name__)
 
 
-def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int = 500,
+def track_modes(track, f_max_hz: float, *, shift_hz: float = 0.5, dense_limit: int = 500,
                 slice_modes: int = 300, backend: str = "auto") -> ModalSet:
-    """Undamped modes of the track up to ``f_max`` (Hz) on the kept DOFs.
+    """Undamped modes of the track up to ``f_max_hz`` (Hz) on the kept DOFs.
 
     Parameters
     ----------
     track : dict or TrackSpec
         The track config section (see :data:`railvib.track.DEFAULT_TRACK`).
-    f_max : float
+    f_max_hz : float
         Highest natural frequency kept (Hz).
     shift_hz : float
         The solver's lower bound is ``-(2 pi shift_hz)^2`` (slightly negative).
@@ -46,11 +46,11 @@ def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int 
         modes kept, M-orthonormality error, residual and timings.
     """
     try:
-        f_max = float(f_max)
+        f_max_hz = float(f_max_hz)
     except (TypeError, ValueError):
-        raise ValueError(f"f_max = {f_max!r} is not a number") from None
-    if not (f_max > 0 and math.isfinite(f_max)):
-        raise ValueError(f"f_max = {f_max!r} must be a positive frequency in Hz")
+        raise ValueError(f"f_max_hz = {f_max_hz!r} is not a number") from None
+    if not (f_max_hz > 0 and math.isfinite(f_max_hz)):
+        raise ValueError(f"f_max_hz = {f_max_hz!r} must be a positive frequency in Hz")
     spec = TrackSpec.from_config(track)
     t0 = time.perf_counter()
     K, M, dofs = assemble_track(spec)
@@ -60,7 +60,7 @@ def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int 
              ", ".join(f"{k} {v['elements']}" for k, v in dofs.summary["blocks"].items()),
              dofs.summary["n_dofs"], dofs.summary["n_kept"], t_asm)
     tk = dofs.T[dofs.kept].tocsr()
-    res = band_modes(K, M, (2 * np.pi * f_max) ** 2, lam_shift=-(2 * np.pi * shift_hz) ** 2,
+    res = band_modes(K, M, (2 * np.pi * f_max_hz) ** 2, lam_shift=-(2 * np.pi * shift_hz) ** 2,
                      project=lambda q: tk @ q, dense_limit=dense_limit, slice_modes=slice_modes,
                      backend=backend)
     freq = np.sqrt(np.maximum(res.eigenvalues, 0.0)) / (2 * np.pi)
@@ -74,12 +74,12 @@ def track_modes(track, f_max: float, *, shift_hz: float = 0.5, dense_limit: int 
         layers["under_ballast_mat_bedding_modulus_n_m3"] = spec.under_ballast_mat.stiffness_n_m / (
             spec.layers[0].bottom_width_m * spec.under_ballast_mat.reference_length_m)
     health = {**dofs.summary, **{f"eig_{k}": v for k, v in res.health.items()},
-              "modes_kept": int(freq.size), "f_max_hz": f_max,
+              "modes_kept": int(freq.size), "f_max_hz": f_max_hz,
               "m_orthonormality_error": res.health.get("orth_error"),
               "assembly_seconds": t_asm, "total_seconds": time.perf_counter() - t0,
               "lowest_freq_hz": float(freq[0]) if freq.size else None}
     attrs = {"provenance": {"stage": "track_modes", "track": cfg, "config_hash": h5io.config_hash(cfg),
-                            "f_max_hz": f_max},
+                            "f_max_hz": f_max_hz},
              "health": health,
              "model": {"rail_beam": spec.rail_beam, "rail_dofs": "w (down), theta (bending) per node",
                        "pads": "vertical springs, pad stiffness split equally over rail nodes on a sleeper",

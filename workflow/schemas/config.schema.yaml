@@ -133,13 +133,13 @@ $defs:
         items:
           type: object
           additionalProperties: false
-          required: [thickness_m, s_wave_speed_m_s, p_wave_speed_m_s]
+          required: [thickness_m, shear_wave_speed_m_s, p_wave_speed_m_s]
           properties:
             thickness_m:
               type: [number, "null"]
               exclusiveMinimum: 0
               description: sub-layer thickness in m (> 0), null for the half space
-            s_wave_speed_m_s: {$ref: "#/$defs/positive"}
+            shear_wave_speed_m_s: {$ref: "#/$defs/positive"}
             p_wave_speed_m_s: {$ref: "#/$defs/positive"}
 
   pad:
