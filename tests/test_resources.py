@@ -26,7 +26,9 @@ THESIS_MESH = dict(size_x_m=25.0, size_y_m=50.05, spacing_m=0.65, nz_cells_per_l
 _SPECS = {THESIS_L1: naming.LayerSpec((25, 50.05, 3), (0.65, 0.65, 0.375), 1.5e8, 0.3, 2000, 111.81, 1.95),
           THESIS_L3: naming.LayerSpec((25, 50.05, 4), (0.65, 0.65, 0.5), 1.0e9, 0.3, 2000, 122.99, 1.95),
           "L25x20.15x3_h1x1x0.375_E150000000_nu0.3_rho2000_f67.09_c0_sbp4_held":
-              naming.LayerSpec((25, 20.15, 3), (1, 1, 0.375), 1.5e8, 0.3, 2000, 67.09, 0, "sbp4", True)}
+              naming.LayerSpec((25, 20.15, 3), (1, 1, 0.375), 1.5e8, 0.3, 2000, 67.09, 0, "sbp4", True),
+          "L25x20.15x4_h1x1x0.5_E1000000000_nu0.3_rho2000_f73.8_c0_sbp4_held":
+              naming.LayerSpec((25, 20.15, 4), (1, 1, 0.5), 1.0e9, 0.3, 2000, 73.8, 0, "sbp4", True)}
 
 
 def _spec(layer_id):
