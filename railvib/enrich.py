@@ -24,8 +24,8 @@ eigenpairs: one pipeline) and adds, per symmetry class (:meth:`LayerEnrichment.e
    contains the points :func:`railvib.ground.interface_constraints` and
    :func:`railvib.ground.fixing_constraints` pick on a single block). Matching
    matters: with the per-face selection alone, 21 of the 138 fixing points of the
-   test block were missed and the fixed modes were 4 % off instead of 7e-5. A load at an extrapolated (virtual) face DOF is
-   thereby spread over the grid DOFs its extrapolation reads, consistently with the
+   test block were missed and the fixed modes were 4 % off instead of 7e-5. A load at an
+   extrapolated (virtual) face DOF is thereby spread over the grid DOFs its extrapolation reads, consistently with the
    virtual work of the stored left shapes ``E Psi``.
 2. Residual vectors, right and left, with a shift ``s``::
 
@@ -437,6 +437,7 @@ class LayerEnrichment:
     shift_rad2_s2: float
 
     def describe(self) -> str:
+        """One line for the progress log: the load points and the shift."""
         cs = self.options.constraint_spacing_m
         return (f"{self.loads.shape[1]} load points at {cs if cs is not None else 'every face point'} m, "
                 f"shift {self.shift_rad2_s2:.4g} rad^2/s^2")
@@ -468,6 +469,7 @@ class LayerEnrichment:
             shift_hz=self.shift_hz, shift_rad2_s2=self.shift_rad2_s2, enrichment_classes=enr_info)
 
     def provenance(self) -> dict:
+        """The enrichment's provenance record (method, constraint spacing, shift, loads)."""
         return dict(method="residual flexibility (attachment) vectors, Petrov-Galerkin Ritz",
                     constraint_spacing_m=self.options.constraint_spacing_m, shift_hz=self.shift_hz,
                     loads="face-operator rows at the lattice points of each face")

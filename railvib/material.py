@@ -134,7 +134,7 @@ class Material:
         return cls(d["youngs_modulus_pa"], d["poisson_ratio"], d["density_kg_m3"])
 
     def scaled(self, *, youngs_modulus_ratio: float = 1.0, density_ratio: float = 1.0) -> "Material":
-        """This material with E and rho multiplied by the given ratios (Sec. 3.11)."""
+        """The material with E and rho multiplied by the given ratios (Sec. 3.11)."""
         return Material(self.youngs_modulus_pa * youngs_modulus_ratio, self.poisson_ratio,
                         self.density_kg_m3 * density_ratio, self.alpha_1_s, self.beta_s)
 

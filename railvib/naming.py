@@ -110,6 +110,7 @@ class LayerSpec:
         return Material(self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3)
 
     def as_dict(self) -> dict:
+        """The spec as a plain dict (tuples as lists)."""
         d = asdict(self)
         d["size_m"] = list(self.size_m)
         d["spacing_m"] = list(self.spacing_m)

@@ -452,7 +452,7 @@ def absorbing():
     h_used = ms.attrs["health"]["spacing_used_m"]
     mat = Material(W_E, W_NU, W_RHO)
     C, c = ground.boundary_dampers(ms, [("soil", ground.SoilLayer(lz, mat))], size_x_m=lx, size_y_m=ly,
-                                   spacing_xy_m=h_used[0], 
+                                   spacing_xy_m=h_used[0],
                                    nz_cells=W_CELLS[2])
     bounds = ((0.0, lx), (0.0, ly), (0.0, lz))
     parts = [(C, c), _lysmer_face(ms, "soil:face_x0", 0, bounds, (h_used[1], h_used[2]), mat)]

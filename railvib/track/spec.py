@@ -226,6 +226,7 @@ class Embankment:
 
     @property
     def slope_deg(self) -> float:
+        """Slope of the embankment's sides, degrees from the horizontal."""
         return math.degrees(math.atan2(self.height_m, 0.5 * (self.bottom_width_m - self.top_width_m)))
 
 
@@ -260,19 +261,23 @@ class TrackSpec:
     # ------------------------------------------------------------ derived
     @property
     def n_sleepers(self) -> int:
+        """Number of sleepers on the track length."""
         return sleeper_layout(self.length_m, self.sleeper_spacing_m, self.sleeper_length_m)[0]
 
     @property
     def sleeper_centres_m(self) -> list:
+        """y of each sleeper's centre, m."""
         n, e = sleeper_layout(self.length_m, self.sleeper_spacing_m, self.sleeper_length_m)
         return [e + i * self.sleeper_spacing_m for i in range(n)]
 
     @property
     def rail_mass_kg_m(self) -> float:
+        """Rail mass per metre, kg/m."""
         return self.rail_material.density_kg_m3 * self.rail_area_m2
 
     @property
     def rail_bending_stiffness_n_m2(self) -> float:
+        """Rail bending stiffness E I, N m^2."""
         return self.rail_material.youngs_modulus_pa * self.rail_inertia_m4
 
     def to_config(self) -> dict:
