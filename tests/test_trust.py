@@ -252,9 +252,9 @@ def _set_path(cfg, path, value):
 
 
 def _key_text(path):
-    from railvib.config import _fmt_path
+    from railvib.configcheck import fmt_path
 
-    return _fmt_path(path)
+    return fmt_path(path)
 
 
 def test_fuzz_non_finite_numbers_refused_naming_the_key(cfg0):
