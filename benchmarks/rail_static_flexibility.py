@@ -1,0 +1,79 @@
+"""Benchmark: the static flexibility the wheels see along the rail of a coupled
+track-ground system, and a smooth-rail passage at two speeds.
+
+For a modal set the static receptance of rail node i is the modal sum
+``sum_r U_ir W_ir / (-lambda_r)`` (m/N) plus the rail's residual flexibility for the
+truncated track modes (``ModalIRF.rail_residual``). On an infinite, uniform track it
+would not depend on the position along the track except at the sleepers; on the modal
+model it ripples where the truncated ground modes leave their mark. A wheel of load W
+at speed v riding over a ripple of amplitude dh and wavelength L sees an effective
+unevenness W dh at the frequency v / L, present on a perfectly smooth rail.
+
+Run by hand, from the repository root::
+
+    python benchmarks/rail_static_flexibility.py results/response/<run>.h5 [--speeds-km-h 100,300]
+
+The response file names the system (its irf.h5) and the run parameters (step, Hertz
+constant, run-in). Prints the static flexibility every 0.5 m and, per speed, the
+smooth-rail vertical PPV at the receivers and the first wheel's contact force range
+(per unit static wheel load) in bands of its position along the model.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from railvib import vehicle
+from railvib.response import Response, simulate
+from railvib.system import ModalIRF
+
+
+def static_rail_flexibility(irf: ModalIRF) -> tuple[np.ndarray, np.ndarray]:
+    """(modal, residual) static point flexibility of every rail node, m/N, shape (n_rail,)."""
+    modal = np.real((irf.rail_u * irf.rail_w / (-irf.eigenvalues)[None, :]).sum(axis=1))
+    res = np.zeros_like(modal) if irf.rail_residual is None else np.diag(np.atleast_2d(irf.rail_residual)).copy()
+    return modal, res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("response")
+    ap.add_argument("--speeds-km-h", default="100,300")
+    ap.add_argument("--train", default="thalys")
+    args = ap.parse_args()
+    section = Response.load(args.response).attrs["provenance"]["workflow"]["config_section"]
+    run = section.get("run", section)
+    irf = ModalIRF.load(Path(args.response).parents[1] / "system" / run["system"] / "irf.h5")
+    modal, res = static_rail_flexibility(irf)
+    y = irf.rail_y_m
+    inner = (y > 2.0) & (y < y[-1] - 2.0)
+    total = modal + res
+    print(f"system {run['system']}: {irf.eigenvalues.size} modes to {np.abs(irf.eigenvalues).max() / 2 / np.pi:.1f} Hz, "
+          f"{y.size} rail nodes over {y[-1]:.2f} m")
+    print(f"static point flexibility 2 m from the ends on: {1e9 * total[inner].min():.2f} to "
+          f"{1e9 * total[inner].max():.2f} nm/N (modal part {1e9 * modal[inner].min():.2f} to "
+          f"{1e9 * modal[inner].max():.2f}, track residual {1e9 * res[inner].min():.2f} to {1e9 * res[inner].max():.2f})")
+    for yy in np.arange(0.0, y[-1] + 1e-9, 0.5):
+        i = int(np.argmin(np.abs(y - yy)))
+        print(f"  y {y[i]:6.2f} m  modal {1e9 * modal[i]:7.3f}  residual {1e9 * res[i]:7.3f}  total {1e9 * total[i]:7.3f} nm/N")
+    tr = vehicle.train(args.train)
+    h, k_h = float(run["time"]["step_s"]), float(run["contact"]["hertz_constant_n_m1_5"])
+    for kmh in [float(s) for s in args.speeds_km_h.split(",")]:
+        v = kmh / 3.6
+        duration = (run["run_in_m"] + y[-1] + float(tr.axle_positions_m[-1]) + 5.0) / v
+        s = simulate(irf, tr, speed_m_s=v, step_s=h, k_h=k_h, run_in_m=run["run_in_m"],
+                     rail_residual=irf.rail_residual, duration_s=duration)
+        ppv = 1e3 * np.abs(s.receiver_velocity_m_s[:, 2]).max(axis=1)
+        f_rel, y0 = s.contact_force_n[0] / tr.wheel_loads_n[0], s.axle_y_m[0]
+        bands = [(0.0, 2.0), (2.0, 8.0), (8.0, 12.0), (12.0, y[-1] - 2.0), (y[-1] - 2.0, y[-1])]
+        rng = "; ".join(f"{a:.0f}-{b:.0f} m: {f_rel[(y0 >= a) & (y0 < b)].min():.2f}-{f_rel[(y0 >= a) & (y0 < b)].max():.2f}"
+                        for a, b in bands)
+        print(f"{args.train} {kmh:.0f} km/h, smooth rail: vertical PPV (mm/s) {np.round(ppv, 2).tolist()}; "
+              f"first wheel F/W by position: {rng}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
