@@ -98,7 +98,7 @@ def band_levels(v, fs_hz: float, settings: dict):
     f_hi = float(vd.get("third_octave_max_hz", 80.0))
     while f_hi * 10 ** (1 / 20) >= fs_hz / 2:  # the top band must lie below Nyquist
         f_hi /= 10 ** 0.1
-    out = indicators.third_octave_levels(v, fs_hz, f_min=float(vd.get("third_octave_min_hz", 1.0)), f_max=f_hi,
+    out = indicators.third_octave_levels(v, fs_hz, f_min_hz=float(vd.get("third_octave_min_hz", 1.0)), f_max_hz=f_hi,
                                          v_ref=vd["v_ref_m_s"])
     return out.nominal_hz, out.level_db
 

@@ -97,10 +97,11 @@ def test_leaf_edit_reruns_exactly_the_stages_reaching_it(tmp_path, runtime_modul
     changed = {k for k in before if after[k] != before[k]}
     assert changed == reach
     # every stage that loads _checks when it runs is among them; some stages do not
-    # reach it at all and keep their hash (layer_eigen, plot_mesh_study)
+    # reach it at all and keep their hash (layer_eigen; plot_mesh_study reaches it
+    # through results -> indicators since the figures landed)
     assert {k for k, mods in runtime_modules.items() if "railvib._checks" in mods} <= changed
-    assert {"couple_ground", "fix_ground", "response", "study_indicators"} <= changed
-    assert {"layer_eigen", "plot_mesh_study"}.isdisjoint(changed)
+    assert {"couple_ground", "fix_ground", "response", "study_indicators", "plot_mesh_study"} <= changed
+    assert "layer_eigen" not in changed and changed != set(before)
 
 
 def test_unrelated_module_edit_changes_no_stage(tmp_path):
