@@ -51,14 +51,17 @@ def main() -> None:
     y = irf.rail_y_m
     inner = (y > 2.0) & (y < y[-1] - 2.0)
     total = modal + res
-    print(f"system {run['system']}: {irf.eigenvalues.size} modes to {np.abs(irf.eigenvalues).max() / 2 / np.pi:.1f} Hz, "
+    f_top_hz = np.abs(irf.eigenvalues).max() / 2 / np.pi
+    print(f"system {run['system']}: {irf.eigenvalues.size} modes to {f_top_hz:.1f} Hz, "
           f"{y.size} rail nodes over {y[-1]:.2f} m")
     print(f"static point flexibility 2 m from the ends on: {1e9 * total[inner].min():.2f} to "
           f"{1e9 * total[inner].max():.2f} nm/N (modal part {1e9 * modal[inner].min():.2f} to "
-          f"{1e9 * modal[inner].max():.2f}, track residual {1e9 * res[inner].min():.2f} to {1e9 * res[inner].max():.2f})")
+          f"{1e9 * modal[inner].max():.2f}, track residual {1e9 * res[inner].min():.2f} to "
+          f"{1e9 * res[inner].max():.2f})")
     for yy in np.arange(0.0, y[-1] + 1e-9, 0.5):
         i = int(np.argmin(np.abs(y - yy)))
-        print(f"  y {y[i]:6.2f} m  modal {1e9 * modal[i]:7.3f}  residual {1e9 * res[i]:7.3f}  total {1e9 * total[i]:7.3f} nm/N")
+        print(f"  y {y[i]:6.2f} m  modal {1e9 * modal[i]:7.3f}  residual {1e9 * res[i]:7.3f}  "
+              f"total {1e9 * total[i]:7.3f} nm/N")
     tr = vehicle.train(args.train)
     h, k_h = float(run["time"]["step_s"]), float(run["contact"]["hertz_constant_n_m1_5"])
     for kmh in [float(s) for s in args.speeds_km_h.split(",")]:
@@ -69,8 +72,8 @@ def main() -> None:
         ppv = 1e3 * np.abs(s.receiver_velocity_m_s[:, 2]).max(axis=1)
         f_rel, y0 = s.contact_force_n[0] / tr.wheel_loads_n[0], s.axle_y_m[0]
         bands = [(0.0, 2.0), (2.0, 8.0), (8.0, 12.0), (12.0, y[-1] - 2.0), (y[-1] - 2.0, y[-1])]
-        rng = "; ".join(f"{a:.0f}-{b:.0f} m: {f_rel[(y0 >= a) & (y0 < b)].min():.2f}-{f_rel[(y0 >= a) & (y0 < b)].max():.2f}"
-                        for a, b in bands)
+        sel = [(a, b, f_rel[(y0 >= a) & (y0 < b)]) for a, b in bands]
+        rng = "; ".join(f"{a:.0f}-{b:.0f} m: {f.min():.2f}-{f.max():.2f}" for a, b, f in sel if f.size)
         print(f"{args.train} {kmh:.0f} km/h, smooth rail: vertical PPV (mm/s) {np.round(ppv, 2).tolist()}; "
               f"first wheel F/W by position: {rng}", flush=True)
 
