@@ -13,6 +13,7 @@ import pytest
 
 from railvib import fdgrid, naming
 from railvib import resources as rvres
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -170,10 +171,7 @@ def _job_resources(text: str) -> list:
 def test_dry_runs_plan_every_heavy_job_with_its_request(tmp_path):
     """The plain dry run and the SLURM profile's (the plugin installed, no cluster) show
     mem_mb and runtime for every heavy job of the tiny reference case."""
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", tmp_path / "tiny.yaml")
+    copy_workflow(tmp_path)
     runs = [_dry_run(tmp_path)]
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is not None:
         runs.append(_dry_run(tmp_path, "--profile", "workflow/profiles/slurm"))

@@ -31,6 +31,7 @@ import pytest
 import yaml
 from test_study_cases import CONFIGS, _snakemake   # tiny ground, 3 s passages
 from test_workflow import _jobs
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = [pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed"),
@@ -82,10 +83,7 @@ def plans(tmp_path_factory):
     from railvib import studies as rvstudies
 
     wd = tmp_path_factory.mktemp("reuse")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    copy_workflow(wd)
     (wd / "short.yaml").write_text(yaml.safe_dump({"time": {"step_s": 5.0e-4, "duration_s": 3.0}}))
     _snakemake(wd, "-c2", "--", "study_reference")
 

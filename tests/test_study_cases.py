@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = [pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed"),
@@ -56,10 +57,7 @@ def _snakemake(workdir: Path, *args, timeout=1800, check=True):
 @pytest.fixture(scope="module")
 def study_runs(tmp_path_factory):
     wd = tmp_path_factory.mktemp("studies")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    copy_workflow(wd)
     (wd / "short.yaml").write_text(yaml.safe_dump({"time": {"step_s": 5.0e-4, "duration_s": 3.0}}))
     all_studies = set(yaml.safe_load((REPO / "config" / "config.yaml").read_text())["studies"])
     chapter_7_8 = {s for s in all_studies if not s.startswith("validation_") and s not in ("mesh_size", "reference")}

@@ -37,6 +37,7 @@ from railvib.modalset import ModalSet
 from railvib.soil import HELD_ENDS, held_dofs, layer_modes
 
 from test_ground_sbp import _assert_equals_block
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 E, NU, RHO = 150e6, 0.25, 2000.0
@@ -198,10 +199,7 @@ def test_block_grid_checks():
 
 # ------------------------------------------------------------------ the workflow's plan (dry runs)
 def _dry(tmp_path, *args):
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        if not (tmp_path / name).exists():
-            (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
+    copy_workflow(tmp_path, tiny=False)
     return subprocess.run([sys.executable, "-m", "snakemake", "-n", *args], cwd=tmp_path, capture_output=True,
                           text=True, timeout=600)
 

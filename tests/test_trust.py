@@ -23,6 +23,7 @@ import yaml
 
 from railvib import h5io, verify
 from railvib.modalset import ModalSet
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -427,10 +428,7 @@ def _snake(wd: Path, *args, check=True, configs=("config/config.yaml", "tiny.yam
 def run_dir(tmp_path_factory):
     """The tiny ground's reference study, run once (about a minute on 2 cores)."""
     wd = tmp_path_factory.mktemp("trust")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    copy_workflow(wd)
     _snake(wd, "-c2", "--", TARGET)
     return wd
 
@@ -581,10 +579,7 @@ def test_garbage_indicator_csv_refused(probe):
 @pytest.fixture(scope="module")
 def plan_dir(tmp_path_factory):
     wd = tmp_path_factory.mktemp("trust_plan")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    copy_workflow(wd)
     return wd
 
 

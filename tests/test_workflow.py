@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from workflow_copy import copy_workflow
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
@@ -48,10 +49,7 @@ def _run(workdir: Path, *args, check=True):
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory):
     wd = tmp_path_factory.mktemp("wf")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
-    shutil.copy(REPO / "tests" / "data" / "tiny.yaml", wd / "tiny.yaml")
+    copy_workflow(wd)
     _run(wd, "-c2", "--", "ground_reference")
     return wd
 
@@ -204,9 +202,7 @@ def test_figures_and_report(workdir):
 def plan_dir(tmp_path_factory):
     """A copy of the workflow on the default config in which nothing has run."""
     wd = tmp_path_factory.mktemp("plan")
-    for name in ("Snakefile", "workflow", "config", "railvib"):
-        src = REPO / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, wd / name)
+    copy_workflow(wd, tiny=False)
     return wd
 
 
