@@ -1,6 +1,6 @@
 """Benchmark: the enrichment's class-load basis on the thesis layer 3 (4 m, 0.65 m grid).
 
-:func:`railvib.enrich._load_basis` (SVD of the loads' non-zero class rows) against the
+:func:`railvib.enrich.load_basis` (SVD of the loads' non-zero class rows) against the
 SVD of the whole class-load block ``q^T F`` that it replaced, on the first two symmetry
 classes, one BLAS thread (as in the layer workers). Also checks that both span the
 same space (difference of the orthogonal projectors).
@@ -31,11 +31,11 @@ def main() -> None:
     f_full = e_op[enrich.load_points(face, kept_xyz, kept_comp, 1.95)].T.tocsc()
     for i, (_, q) in enumerate(fdgrid.symmetry_classes(grid)[:2]):
         t = time.perf_counter()
-        basis = enrich._load_basis(q, f_full)
+        basis = enrich.load_basis(q, f_full)
         t_new = time.perf_counter() - t
         block = np.asarray((q.T @ f_full).todense())
         t = time.perf_counter()
-        ref, _ = enrich._column_basis(block, None, enrich.RANK_RTOL)
+        ref, _ = enrich.column_basis(block, None, enrich.RANK_RTOL)
         t_old = time.perf_counter() - t
         diff = np.abs(basis @ basis.T - ref @ ref.T).max()
         print(f"class {i + 1}: {q.shape[1]} class DOFs, {basis.shape[1]} independent loads of {f_full.shape[1]}: "

@@ -90,7 +90,8 @@ from railvib.lattice import LATTICE_TIE_TOL_M, thin_points
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Enrichment", "LayerEnrichment", "load_points", "EnrichmentWarning", "RANK_RTOL", "IMAG_RTOL"]
+__all__ = ["Enrichment", "LayerEnrichment", "load_points", "load_basis", "column_basis", "EnrichmentWarning",
+           "RANK_RTOL", "IMAG_RTOL"]
 
 #: Columns whose singular value is below RANK_RTOL * the largest are numerically dependent.
 RANK_RTOL = 1e-10
@@ -157,32 +158,65 @@ def load_points(face: np.ndarray, coords: np.ndarray, comp: np.ndarray, spacing_
     return np.unique(np.concatenate(out))
 
 
-def _column_basis(z: np.ndarray, w: np.ndarray | None, rtol: float, rank: int | None = None):
-    """Orthonormal (in the ``w``-weighted norm) basis of the columns of z.
+def column_basis(z: np.ndarray, weights: np.ndarray | None, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Basis of the column space of ``z``, orthonormal in the ``weights``-weighted norm.
 
-    Returns ``B`` (n, r) with ``B^T diag(w) B = I`` and the singular values (relative).
+    The SVD of ``diag(sqrt(w)) z``; columns whose singular value is below ``rtol`` times
+    the largest are numerically dependent and dropped.
+
+    Parameters
+    ----------
+    z : (n, k) float array
+        The columns (any units; the basis is dimensionless in the weighted norm).
+    weights : (n,) float array or None
+        Positive weights ``w`` of the inner product (a lumped mass, kg); None: all 1.
+    rtol : float
+        Relative singular-value threshold of the rank (e.g. :data:`RANK_RTOL`).
+
+    Returns
+    -------
+    basis : (n, r) float array
+        ``B`` with ``B^T diag(w) B = I`` spanning the columns of ``z`` (r = 0 for an
+        empty or zero ``z``).
+    singular_values : (min(n, k),) float array
+        The singular values relative to the largest (empty for k = 0, unscaled zeros
+        for a zero ``z``).
     """
-    sw = np.ones(z.shape[0]) if w is None else np.sqrt(w)
+    sw = np.ones(z.shape[0]) if weights is None else np.sqrt(weights)
     if z.shape[1] == 0:
         return np.zeros((z.shape[0], 0)), np.zeros(0)
     u, s, _ = sla.svd(sw[:, None] * z, full_matrices=False, check_finite=False)
     if s[0] == 0:
         return np.zeros((z.shape[0], 0)), s
-    r = int(np.count_nonzero(s > rtol * s[0])) if rank is None else rank
+    r = int(np.count_nonzero(s > rtol * s[0]))
     return u[:, :r] / sw[:, None], s / s[0]
 
 
-def _load_basis(q, f_full) -> np.ndarray:
-    """Orthonormal basis (n_c, r0) of the class loads ``q^T f_full``.
+def load_basis(q, f_full) -> np.ndarray:
+    """Orthonormal basis of the class loads ``q^T f_full`` of one symmetry class.
 
     The loads are point loads, so their class images are non-zero on few class
     coordinates (one per mirror orbit of a load point): the column space lies in the
-    span of those unit vectors, and the SVD of :func:`_column_basis` is taken on those
+    span of those unit vectors, and the SVD of :func:`column_basis` is taken on those
     rows only (the same singular values and, embedded, the same left vectors; zero
     rows add nothing). Measured on a thesis layer-3 class (8,892 class DOFs, 4,180
     loads, 517 independent; ``python benchmarks/enrich_load_basis.py``, 2026-12-18, one
     thread): 3.43 s, against 62.4 s for the SVD of the whole 8,892 x 4,180 block, which
     was most of the class's enrichment (78-97 s per class before, 29-35 s since).
+
+    Parameters
+    ----------
+    q : (n_full, n_c) sparse or dense array
+        The class's symmetry basis (:func:`railvib.fdgrid.symmetry_classes`), dimensionless.
+    f_full : (n_full, n_f) sparse or dense array
+        Unit point loads on the full DOFs: the transposed face-operator rows of the load
+        points (:func:`load_points`), dimensionless weights.
+
+    Returns
+    -------
+    (n_c, r0) float array
+        Euclidean-orthonormal basis of the columns of ``q^T f_full``, rank ``r0`` at
+        :data:`RANK_RTOL` (r0 = 0 when no load reaches the class).
     """
     g = q.T @ f_full
     if sp.issparse(g):
@@ -195,7 +229,7 @@ def _load_basis(q, f_full) -> np.ndarray:
         sub = g[rows]
     if rows.size == 0:
         return np.zeros((g.shape[0], 0))
-    basis_rows, _ = _column_basis(sub, None, RANK_RTOL)
+    basis_rows, _ = column_basis(sub, None, RANK_RTOL)
     basis = np.zeros((g.shape[0], basis_rows.shape[1]))
     basis[rows] = basis_rows
     return basis
@@ -296,7 +330,7 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
     (n_c, k) (``y^T diag(mc) x = I``) and health figures.
     """
     t0 = time.perf_counter()
-    basis = _load_basis(q, f_full)                        # independent class loads (n_c, r0)
+    basis = load_basis(q, f_full)                        # independent class loads (n_c, r0)
     h = dict(loads_projected=int(basis.shape[1]))
     if basis.shape[1] == 0:
         return dict(lam=np.zeros(0), x=np.zeros((q.shape[1], 0)), y=np.zeros((q.shape[1], 0)),
@@ -309,7 +343,7 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
     zr = lu.solve(basis)
     zr -= xb @ (inv[:, None] * (psi_c.T @ basis))
     zr -= xb @ (psi_c.T @ (mc[:, None] * zr))   # re-impose Psi^T M R = 0 (one pass)
-    vr, sr = _column_basis(zr, mc, RANK_RTOL)
+    vr, sr = column_basis(zr, mc, RANK_RTOL)
     del zr
     if symmetric:
         # (K - sM)^-T = (K - sM)^-1 and Psi = Phi: the left residuals are the right ones,
@@ -326,7 +360,7 @@ def _enrich_class(q, kc, mc, band, psi_c, f_full, shift, say, label, complex_pai
         zl = lu.solve(basis, trans="T")
         zl -= psi_c @ (inv[:, None] * (xb.T @ basis))
         zl -= psi_c @ (xb.T @ (mc[:, None] * zl))   # re-impose R_l^T M Phi = 0
-        vl, sl = _column_basis(zl, mc, RANK_RTOL)
+        vl, sl = column_basis(zl, mc, RANK_RTOL)
         r = min(vr.shape[1], vl.shape[1])
         if vr.shape[1] != vl.shape[1]:
             warnings.warn(f"{label}: right residual rank {vr.shape[1]} != left rank {vl.shape[1]}; "

@@ -43,7 +43,7 @@ h_s <= 0.25`` by default, 3 for the Thalys, 8 for the tram), and at every sub-po
 * the contact forces are piecewise linear on the sub-grid, and the modal states are
   advanced over the whole step exactly for that history,
   ``eta(t_{n+1}) = e^{lambda h} eta(t_n) + sum_k w_k g(s_k)`` (the sum of the ``m``
-  first-order-hold sub-steps, :func:`_substep_weights`): the convolution stays on the
+  first-order-hold sub-steps, :func:`substep_weights`): the convolution stays on the
   0.5 ms grid, one update per mode and step;
 * the rail under a wheel at sub-point ``s_j`` is the free decay of the modal states
   from ``t_n`` plus the response to the forces of the sub-points before (the lagged
@@ -103,7 +103,8 @@ DEFAULT_SUBSTEP_OMEGA_H = 0.25
 """Default resolution ``omega h_sub`` of the stiffest wheel's contact resonance (rigid rail)."""
 
 __all__ = ["Response", "simulate", "contact_substeps", "contact_omega_rad_s", "HEALTH_LIMIT_KEYS", "health_excess",
-           "check_health", "foh_coefficients", "vehicle_foh", "modal_convolve", "direct_convolution"]
+           "check_health", "foh_coefficients", "vehicle_foh", "modal_convolve", "direct_convolution",
+           "substep_weights"]
 
 
 def foh_coefficients(eigenvalues, h_s: float):
@@ -272,7 +273,7 @@ def contact_substeps(train, k_h: float, step_s: float, substep_omega_h: float = 
     return int(min(MAX_SUBSTEPS, max(1, math.ceil(omega_h / substep_omega_h - 1e-9))))
 
 
-def _substep_weights(eigenvalues, step_s: float, substeps: int):
+def substep_weights(eigenvalues, step_s: float, substeps: int):
     """First-order-hold weights of the sub-grid ``s_k = t_n + k h / m`` (k = 0..m).
 
     For a modal load ``g`` linear between the sub-points,
@@ -281,15 +282,28 @@ def _substep_weights(eigenvalues, step_s: float, substeps: int):
         w_{j0} = A_j,  w_{jk} = A_{j-k} + B_{j-k} (0 < k < j),  w_{jj} = B_0,
         A_l = c0 e^{lambda (l-1) h_s},  B_l = c1 e^{lambda l h_s},
 
-    with ``(c0, c1)`` of :func:`foh_coefficients` at ``h_s``: the sum of the exact
-    sub-step updates.
+    with ``(c0, c1)`` of :func:`foh_coefficients` at ``h_s = h / m``: the sum of the
+    exact sub-step updates.
+
+    Parameters
+    ----------
+    eigenvalues : (n_modes,) complex array
+        The modal eigenvalues ``lambda``, rad/s.
+    step_s : float
+        The time step ``h``, s.
+    substeps : int
+        The number ``m >= 1`` of sub-steps per time step.
 
     Returns
     -------
-    decay : (m + 1, n_modes) complex, ``e^{lambda k h_s}``
-    lag_a : (m, n_modes) complex, ``A_l`` for l = 1..m (row l - 1)
-    lag_b : (m, n_modes) complex, ``B_l`` for l = 0..m-1 (row l)
-    end : (m + 1, n_modes) complex, ``w_{mk}``: the weights of the whole step
+    decay : (m + 1, n_modes) complex array
+        ``e^{lambda k h_s}``, dimensionless.
+    lag_a : (m, n_modes) complex array
+        ``A_l`` for l = 1..m (row l - 1), s.
+    lag_b : (m, n_modes) complex array
+        ``B_l`` for l = 0..m-1 (row l), s.
+    end : (m + 1, n_modes) complex array
+        ``w_{mk}``: the weights of the whole step, s.
     """
     lam = np.asarray(eigenvalues, complex)
     m = int(substeps)
@@ -462,7 +476,7 @@ def simulate(irf: ModalIRF, train, *, speed_m_s: float, step_s: float, duration_
     gam = G2[:, 2]                      # wheel displacement per unit force change over a sub-step
     omega = contact_omega_rad_s(Wst, m_w, k_h)
     # modal weights of the sub-grid and the rail's flexibility between the sub-points
-    decay, lag_a, lag_b, w_end = _substep_weights(lam, step_s, m)
+    decay, lag_a, lag_b, w_end = substep_weights(lam, step_s, m)
     E = decay[m]
     QA = _lag_flexibilities(U, W, lag_a)           # (m, n_rail, n_rail): left ends, lags 1..m
     QB = _lag_flexibilities(U, W, lag_b)           # right ends, lags 0..m-1

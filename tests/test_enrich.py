@@ -229,16 +229,16 @@ def test_load_basis_spans_the_class_loads():
     """The load basis from the loads' non-zero class rows spans the same space as the
     SVD of the whole class-load block (its orthogonal projector equals the reference's),
     for sparse and dense loads; no load on a class gives an empty basis."""
-    from railvib.enrich import RANK_RTOL, _column_basis, _load_basis
+    from railvib.enrich import RANK_RTOL, column_basis, load_basis
 
     grid = fdgrid.Grid.from_size(SIZE, SPACING)
     e_op, kept_xyz, kept_comp, _, face = soil.face_operator(grid)
     f_full = e_op[load_points(face, kept_xyz, kept_comp, CS)].T.tocsc()
     for _, q in fdgrid.symmetry_classes(grid):
-        ref, _ = _column_basis(np.asarray((q.T @ f_full).todense()), None, RANK_RTOL)
+        ref, _ = column_basis(np.asarray((q.T @ f_full).todense()), None, RANK_RTOL)
         for loads in (f_full, f_full.toarray()):
-            basis = _load_basis(q, loads)
+            basis = load_basis(q, loads)
             assert basis.shape == ref.shape
             np.testing.assert_allclose(basis.T @ basis, np.eye(basis.shape[1]), atol=1e-12)
             np.testing.assert_allclose(basis @ basis.T, ref @ ref.T, atol=1e-12)
-    assert _load_basis(q, sp.csc_matrix(f_full.shape)).shape == (q.shape[1], 0)
+    assert load_basis(q, sp.csc_matrix(f_full.shape)).shape == (q.shape[1], 0)

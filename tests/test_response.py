@@ -123,7 +123,7 @@ def test_vehicle_foh_is_exact_for_a_linear_force():
 
 def test_substep_weights_are_the_sub_steps():
     """The modal update over a step with the force piecewise linear on m sub-steps
-    (response._substep_weights, the states at every sub-point and at the step's end) equals
+    (response.substep_weights, the states at every sub-point and at the step's end) equals
     m exact first-order-hold sub-steps, for slow, fast and overdamped modes."""
     rng = np.random.default_rng(7)
     lam = np.r_[-rng.uniform(1, 50, 5) + 1j * rng.uniform(10, 300, 5), -3e4 + 2e5j, -8e3 + 0j]
@@ -131,7 +131,7 @@ def test_substep_weights_are_the_sub_steps():
     g = rng.standard_normal((m + 1, lam.size)) + 1j * rng.standard_normal((m + 1, lam.size))
     eta0 = rng.standard_normal(lam.size) + 1j * rng.standard_normal(lam.size)
     E, c0, c1 = response.foh_coefficients(lam, h / m)
-    decay, lag_a, lag_b, end = response._substep_weights(lam, h, m)
+    decay, lag_a, lag_b, end = response.substep_weights(lam, h, m)
     eta = eta0.copy()
     for j in range(1, m + 1):
         eta = E * eta + c0 * g[j - 1] + c1 * g[j]
