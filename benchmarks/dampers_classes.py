@@ -66,7 +66,7 @@ def _damped_set(k: int, rng) -> tuple:
     coords[:, 0] = np.arange(ndof)
     ms = ModalSet(freq_hz=freq_hz, shapes=shapes, coords=coords, component=np.zeros(ndof, int),
                   left_shapes=shapes.copy())
-    dms = modal.damp(ms, 4e-4)
+    dms = modal.damp(ms, beta_s=4e-4)
     d_half = np.sort(rng.choice(half, int(0.62 * half), replace=False))
     damped = np.concatenate([d_half, d_half + half])
     C = sp.csr_matrix((np.ones(damped.size), (np.arange(damped.size), damped)), shape=(damped.size, ndof))

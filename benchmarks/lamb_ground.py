@@ -72,7 +72,7 @@ def build(scheme: str, points: str, say=print):
         fixed = ground.fixed_ground(layers, size_y_m=LY, f_max_hz=F_FIX, constraint_spacing_m=spacing,
                                     dofs="chain")
     say(f"fixed: {fixed.n_modes} modes, {time.perf_counter() - t0:.1f} s")
-    dms = modal.damp(fixed, 0.0)
+    dms = modal.damp(fixed, beta_s=0.0)
     mats = [dict(name=f"layer_{i + 1}", thickness_m=t, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
             for i, t in enumerate(THICK)]
     t0 = time.perf_counter()

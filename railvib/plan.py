@@ -244,8 +244,8 @@ class Plan:
         ``{(study, case): resolved case}`` (:func:`railvib.config.case_config`'s
         ``case`` block), every explicit case in config order.
     grounds : dict
-        ``{ground key: {layers: [(t, E, nu, rho)], alpha: Rayleigh alpha (1/s),
-        cases: [(study, case)], betas: {(study, case): beta (s)}, base, E_ratio,
+        ``{ground key: {layers: [(t, E, nu, rho)], alpha_1_s: Rayleigh alpha (1/s),
+        cases: [(study, case)], beta_s_of_case: {(study, case): Rayleigh beta (s)}, base, E_ratio,
         rho_ratio, sets (:func:`ground_sets`), spacing_x (m), trench ([inner, outer] m or
         None)}}``. The key holds only what changes the undamped modes (layers, mesh,
         cut-offs, scheme, a trench and its lateral grid), so the stages up to fix_ground
@@ -316,17 +316,18 @@ class Plan:
             if edges:
                 spec["trench"] = edges
             key = stage_key("g", spec)
-            alpha = float(soil.get("rayleigh_alpha_1_s", 0.0))
-            entry = grounds.setdefault(key, dict(layers=layers, alpha=alpha, cases=[], betas={}, spacing_x=hx,
-                                                 trench=edges, sets=ground_sets(layers, gm["size_x_m"], edges)))
-            if entry["alpha"] != alpha:
+            alpha_1_s = float(soil.get("rayleigh_alpha_1_s", 0.0))
+            entry = grounds.setdefault(key, dict(layers=layers, alpha_1_s=alpha_1_s, cases=[], beta_s_of_case={},
+                                                 spacing_x=hx, trench=edges,
+                                                 sets=ground_sets(layers, gm["size_x_m"], edges)))
+            if entry["alpha_1_s"] != alpha_1_s:
                 first = entry["cases"][0]
-                raise PlanError(f"studies.{study}.cases.{case}: soil rayleigh_alpha_1_s = {alpha} differs from "
-                                f"{entry['alpha']} of studies.{first[0]}.cases.{first[1]}, which has the same "
+                raise PlanError(f"studies.{study}.cases.{case}: soil rayleigh_alpha_1_s = {alpha_1_s} differs from "
+                                f"{entry['alpha_1_s']} of studies.{first[0]}.cases.{first[1]}, which has the same "
                                 "layers; the damped ground files are keyed by beta only: give both cases the "
                                 "same rayleigh_alpha_1_s")
             entry["cases"].append((study, case))
-            entry["betas"][(study, case)] = betas.pop()
+            entry["beta_s_of_case"][(study, case)] = betas.pop()
             for blk in entry["sets"]:
                 i = blk["i"]
                 t, E, nu, rho = layers[i]
@@ -554,7 +555,7 @@ class Plan:
 
     def ground_beta(self, study: str, case: str) -> str:
         """The case's own Rayleigh beta (s) as it appears in its ground file names."""
-        return naming.fmt(self.grounds[self.ground_of(study, case)]["betas"][(study, case)])
+        return naming.fmt(self.grounds[self.ground_of(study, case)]["beta_s_of_case"][(study, case)])
 
     def ground_file(self, study: str, case: str) -> str:
         """The finished ground of a case: fixed, damped, absorbing boundary."""

@@ -29,11 +29,12 @@ def _scaled_columns(X: np.ndarray, src: np.ndarray, scale: np.ndarray, chunk: in
     return out
 
 
-def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
+def damp(ms: ModalSet, *, beta_s: float, alpha_1_s: float = 0.0) -> DampedModalSet:
     """Rayleigh damping ``C = alpha M + beta K`` on undamped modes (thesis Sec. 3.5).
 
-    Each mode has ``c_r = alpha + beta omega_r^2`` (= 2 zeta_r omega_r) and roots
-    of ``lambda^2 + c_r lambda + omega_r^2 = 0``:
+    With ``alpha = alpha_1_s`` and ``beta = beta_s``, each mode has
+    ``c_r = alpha + beta omega_r^2`` (= 2 zeta_r omega_r) and roots of
+    ``lambda^2 + c_r lambda + omega_r^2 = 0``:
 
     * underdamped (zeta < 1): ``lambda = -c/2 + i omega_d``,
       ``u* = phi / sqrt(2 i omega_d)`` (Eq. 100), ``w* = psi / sqrt(2 i omega_d)``;
@@ -51,18 +52,20 @@ def damp(ms: ModalSet, beta: float, alpha: float = 0.0) -> DampedModalSet:
     ms : ModalSet
         Undamped modes (rigid modes must have ``freq_hz == 0`` exactly to be
         treated as rigid; a tiny positive frequency is used as given).
-    beta : float
-        Stiffness-proportional coefficient, s (thesis' "damping ratio 0.0004 s").
-    alpha : float
-        Mass-proportional coefficient, 1/s.
+    beta_s : float
+        Stiffness-proportional coefficient beta, s (thesis' "damping ratio 0.0004 s"),
+        >= 0 (keyword only, as the config's ``rayleigh_beta_s``).
+    alpha_1_s : float
+        Mass-proportional coefficient alpha, 1/s, >= 0; default 0 (keyword only, as the
+        config's ``rayleigh_alpha_1_s``).
 
     Returns
     -------
     DampedModalSet
     """
     instance_of(ms, ModalSet, "ms")
-    beta = nonnegative(beta, "beta", "s")
-    alpha = nonnegative(alpha, "alpha", "1/s")
+    beta = nonnegative(beta_s, "beta_s", "s")
+    alpha = nonnegative(alpha_1_s, "alpha_1_s", "1/s")
     w = ms.omega_rad_s
     k = w ** 2
     c = alpha + beta * k

@@ -37,7 +37,7 @@ def _beam_track(n_el=100, length=0.5, support=2.0e7, beta=2.0e-4, f_max_hz=None)
     K[w, w] += support * length
     free = np.setdiff1d(np.arange(nd), [0, 1, nd - 2, nd - 1])
     K, M = K[np.ix_(free, free)], M[np.ix_(free, free)]
-    dms = modal.damp(A.modal_set(K, M, coords[free], comp[free], f_max=f_max_hz), beta)
+    dms = modal.damp(A.modal_set(K, M, coords[free], comp[free], f_max=f_max_hz), beta_s=beta)
     wi = np.flatnonzero(dms.component == 2)
     y = dms.coords[wi, 1]
     residual = None

@@ -459,7 +459,7 @@ def absorbing():
     parts += [_lysmer_face(ms, g, 1, bounds, (h_used[0], h_used[2]), mat) for g in ("soil:face_y0", "soil:face_y1")]
     C_all = sp.vstack([p[0] for p in parts]).tocsr()
     c_all = np.concatenate([p[1] for p in parts])
-    dms = modal.damp(ms, W_BETA, W_ALPHA)
+    dms = modal.damp(ms, beta_s=W_BETA, alpha_1_s=W_ALPHA)
     damped = modal.add_dampers(dms, C_all, c_all)
     # source: the surface w node on the symmetry plane x = lx/2, at y = ly/2
     src, d_src = ground.surface_points(ms, [[lx / 2, ly / 2]], components=(2,))

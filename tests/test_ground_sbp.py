@@ -162,7 +162,7 @@ def test_fixing_at_every_face_point_holds_every_point(fixed_all):
 def test_the_absorbing_ground_is_reciprocal(fixed_all):
     """Receptance between two surface points and between a surface point and a point
     of the far side, through Rayleigh damping and Lysmer dampers: H_ab = H_ba."""
-    dms = modal.damp(fixed_all, 4e-4)
+    dms = modal.damp(fixed_all, beta_s=4e-4)
     mats = [dict(name=f"layer_{k + 1}", thickness_m=T, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
             for k in range(2)]
     C, c = ground.boundary_dampers(fixed_all, [(m["name"], ground.SoilLayer(T, Material(E, NU, RHO))) for m in mats],
@@ -184,7 +184,7 @@ def test_surface_response_of_a_ground_alone(fixed_all, tmp_path):
     receptance agrees with railvib.irf; bad input is refused by name."""
     from railvib import surface
 
-    dms = modal.damp(fixed_all, 4e-4)
+    dms = modal.damp(fixed_all, beta_s=4e-4)
     t = np.arange(0.0, 0.2, 5e-4)
     resp = surface.surface_response(dms, source_xy_m=(0.5, 2.0), distances_m=[1.0, 2.0], t_s=t, ricker_hz=20.0,
                                     freq_hz=[10.0, 30.0])
@@ -275,7 +275,7 @@ def test_the_held_ground_is_reciprocal_and_symmetric(held_coupled):
     """Receptance between two surface points of the held, damped ground: H_ab = H_ba
     (a symmetric set: right = left shapes)."""
     assert held_coupled.is_symmetric          # SBP layers: left shapes = right shapes, stored once
-    dms = modal.damp(ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=80.0), 4e-4)
+    dms = modal.damp(ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=80.0), beta_s=4e-4)
     a, _ = ground.surface_points(dms, np.array([[0.75, 1.25]]), components=(2,))
     b, _ = ground.surface_points(dms, np.array([[2.75, 2.25]]), components=(0,))
     for i, j in ((a[0, 0], b[0, 0]),):
@@ -292,7 +292,7 @@ def test_the_absorbing_held_ground_is_reciprocal_between_receiver_and_track_inte
     fixed = ground.fixed_from_held(held_coupled, size_y_m=LY, f_max_hz=80.0)
     mats = [dict(name=f"layer_{k + 1}", thickness_m=T, youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
             for k in range(2)]
-    ab = ground.absorbing_ground(modal.damp(fixed, 4e-4), mats, size_x_m=LX, size_y_m=LY, spacing_m=H,
+    ab = ground.absorbing_ground(modal.damp(fixed, beta_s=4e-4), mats, size_x_m=LX, size_y_m=LY, spacing_m=H,
                                  nz_cells=NZ, receivers_xy_m=np.array([[2.5, 2.0], [3.5, 2.0]]),
                                  track_half_width_m=1.0, scheme="sbp4")
     recv = ab.group("receivers")

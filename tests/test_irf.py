@@ -51,7 +51,7 @@ def test_sdof_damped(alpha, beta):
     w = 2 * np.pi * f
     z = alpha / (2 * w) + beta * w / 2
     wd = w * np.sqrt(1 - z * z)
-    dms = modal.damp(_sdof(f, m), beta, alpha)
+    dms = modal.damp(_sdof(f, m), beta_s=beta, alpha_1_s=alpha)
     h = np.exp(-z * w * T) * np.sin(wd * T) / (m * wd)
     v = np.exp(-z * w * T) * (wd * np.cos(wd * T) - z * w * np.sin(wd * T)) / (m * wd)
     assert _rel(irf.impulse_response(dms, [0], [0], T)[0, 0], h) < 1e-12
@@ -62,7 +62,7 @@ def test_sdof_overdamped_and_critical():
     m, f = 1.5, 1.0
     w = 2 * np.pi * f
     for z in (1.7, 1.0 + 1e-3, 1.0):
-        dms = modal.damp(_sdof(f, m), beta=2 * z / w)
+        dms = modal.damp(_sdof(f, m), beta_s=2 * z / w)
         h = irf.impulse_response(dms, [0], [0], T)[0, 0]
         if z == 1.0:
             assert dms.n_jordan == 1
@@ -85,11 +85,11 @@ def test_rigid_mass():
     ms = _sdof(0.0, m)
     assert _rel(irf.impulse_response(ms, [0], [0], T)[0, 0], T / m) < 1e-15
     assert _rel(irf.velocity_impulse_response(ms, [0], [0], T)[0, 0], np.full_like(T, 1 / m)) < 1e-15
-    d0 = modal.damp(ms, beta=0.01)                         # undamped part: h = t / m
+    d0 = modal.damp(ms, beta_s=0.01)                         # undamped part: h = t / m
     assert d0.n_jordan == 1
     assert _rel(irf.impulse_response(d0, [0], [0], T)[0, 0], T / m) < 1e-15
     a = 0.7
-    d1 = modal.damp(ms, beta=0.0, alpha=a)                 # m u'' + a m u' = delta
+    d1 = modal.damp(ms, beta_s=0.0, alpha_1_s=a)                 # m u'' + a m u' = delta
     assert _rel(irf.impulse_response(d1, [0], [0], T)[0, 0], (1 - np.exp(-a * T)) / (m * a)) < 1e-13
     c = 3.0
     d2 = modal.add_dampers(d0, np.ones((1, 1)), [c])       # m u'' + c u' = delta
@@ -113,7 +113,7 @@ def _system(kind):
 def test_mdof_damped_equals_time_integration(kind, dampers):
     K, M = _system(kind)
     alpha, beta = (0.0, 0.003) if kind == "free" else (0.3, 0.002)
-    dms = modal.damp(A.modal_set(K, M), beta, alpha)
+    dms = modal.damp(A.modal_set(K, M), beta_s=beta, alpha_1_s=alpha)
     C = alpha * M + beta * K
     if dampers:
         Cd = np.zeros((2, 5))
@@ -145,7 +145,7 @@ def test_nonsymmetric_undamped_equals_time_integration():
 
 def test_reciprocity_symmetric():
     K, M = _system("sym")
-    for ms in (A.modal_set(K, M), modal.damp(A.modal_set(K, M), 0.002, 0.3)):
+    for ms in (A.modal_set(K, M), modal.damp(A.modal_set(K, M), beta_s=0.002, alpha_1_s=0.3)):
         h = irf.impulse_response(ms, np.arange(5), np.arange(5), T)
         assert np.abs(h - h.transpose(1, 0, 2)).max() < 1e-14 * np.abs(h).max()
 
@@ -178,7 +178,7 @@ def test_receptance_undamped_and_damped_against_direct():
 def test_causality_shapes_groups_and_chunking(monkeypatch):
     K, M = _system("sym")
     ms = A.modal_set(K, M, groups={"rail": [1, 2]})
-    dms = modal.damp(ms, 0.002)
+    dms = modal.damp(ms, beta_s=0.002)
     t = np.linspace(-0.5, 1.0, 301)
     for obj in (ms, dms):
         h = irf.impulse_response(obj, "rail", [0, 3, 4], t)

@@ -45,7 +45,7 @@ MATERIAL = dict(youngs_modulus_pa=E, poisson_ratio=NU, density_kg_m3=RHO)
 def comparison():
     block = layer_modes(size_m=(LX, LY, LZ), spacing_m=(H, H, LZ / NZ), material=Material(E, NU, RHO), f_max_hz=F_MAX,
                         scheme="sbp4", held=True)
-    dms = modal.damp(ground.place_layer(block, 0.0, "layer_1"), 0.0)
+    dms = modal.damp(ground.place_layer(block, 0.0, "layer_1"), beta_s=0.0)
     mats = [dict(name="layer_1", thickness_m=LZ, **MATERIAL)]
     recv = np.column_stack([X_LOAD + RADII, np.full(RADII.size, LY / 2)])
     ab = ground.absorbing_ground(dms, mats, size_x_m=LX, size_y_m=LY, spacing_m=H, nz_cells=NZ,

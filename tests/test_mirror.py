@@ -165,7 +165,7 @@ def test_mirror_split_fixing_and_dampers_equal_the_unsplit_reductions(layers):
     assert all(r < 0.6 * h["n_constraints"] for r in rows_used), (rows_used, h["n_constraints"])
     assert sum(c["modes_kept"] for c in h["symmetry_classes"].values()) == split.n_modes
     # dampers on the bottom and far side: the damped state problem splits as well
-    dms = modal.damp(split, 4e-4)
+    dms = modal.damp(split, beta_s=4e-4)
     mats = [(f"L{k + 1}", ground.SoilLayer(t, Material(E * r, NU, RHO)))
             for k, (t, r) in enumerate(((1.0, 1.0), (1.2, 3.0)))]
     C, c = ground.boundary_dampers(dms, mats, size_x_m=SIZE_XY[0], size_y_m=SIZE_XY[1], spacing_xy_m=0.4,
@@ -259,7 +259,7 @@ def test_class_labels_are_checked():
     ms = modal.ModalSet(freq_hz=[0.0, 1.0], shapes=np.eye(2), coords=np.zeros((2, 3)), component=[0, 1])
     with pytest.raises(ValueError, match=r"classes must hold one integer symmetry-class label per input mode \(2\)"):
         modal.join([ms], np.zeros((0, 2)), 0.9, classes=[1, -1, 1])
-    dms = modal.damp(ms, 1e-3)           # the rigid mode is a Jordan block
+    dms = modal.damp(ms, beta_s=1e-3)           # the rigid mode is a Jordan block
     assert dms.n_jordan == 1
     with pytest.raises(ValueError, match="Jordan .* cannot be split by class; got n_jordan = 1"):
         modal.add_dampers(dms, modal.selection_matrix(2, [0]), [1.0], classes=np.ones(dms.n_modes, int))

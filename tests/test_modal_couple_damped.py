@@ -25,7 +25,7 @@ def _parts(nonsym: bool):
 
     def damped(Kp, Mp, damper):
         ms = A.modal_set(Kp, Mp, groups={"all": np.arange(Kp.shape[0])})
-        dms = modal.damp(ms, beta)
+        dms = modal.damp(ms, beta_s=beta)
         i, j, c = damper
         row = np.zeros((1, Kp.shape[0]))
         row[0, i] = 1.0

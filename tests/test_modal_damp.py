@@ -58,7 +58,7 @@ def test_damp_equals_quadratic_eigenproblem(nonsym):
     K, M = _chain(nonsym=nonsym)
     ms = A.modal_set(K, M)
     alpha, beta = 0.4, 0.04            # top modes overdamped (zeta = beta omega / 2 > 1)
-    dms = modal.damp(ms, beta, alpha)
+    dms = modal.damp(ms, beta_s=beta, alpha_1_s=alpha)
     C = alpha * M + beta * K
     err = A.match_error(A.dms_spectrum(dms), A.upper(A.companion_eigenvalues(M, C, K)))
     rec = _receptance_error(dms, M, C, K)
@@ -81,7 +81,7 @@ def test_damp_state_space_normalisation_transpose():
     """psi^T A psi = 1 (transpose, Eq. 53) on the physical state space, psi = [lambda u; u]."""
     K, M = _chain()
     alpha, beta = 0.2, 0.004
-    dms = modal.damp(A.modal_set(K, M), beta, alpha)
+    dms = modal.damp(A.modal_set(K, M), beta_s=beta, alpha_1_s=alpha)
     C = alpha * M + beta * K
     Z = np.zeros_like(M)
     Amat = np.block([[Z, M], [M, C]])
@@ -95,14 +95,14 @@ def test_damp_rigid_modes_undamped_part_and_alpha():
     K, M = _chain(ground=None)
     ms = A.modal_set(K, M)
     assert ms.freq_hz[0] == 0.0
-    d0 = modal.damp(ms, beta=0.01)                 # rigid mode: Jordan pair, h = phi phi t
+    d0 = modal.damp(ms, beta_s=0.01)                 # rigid mode: Jordan pair, h = phi phi t
     assert d0.n_jordan == 1 and d0.jordan_sigma[0] == 0.0
     assert np.allclose(np.abs(d0.jordan_shapes[:, 0]), 1 / np.sqrt(np.trace(M)))
     assert _receptance_error(d0, M, 0.01 * K, K) < TOL
     lam_ref = A.companion_eigenvalues(M, 0.01 * K, K)
     el = np.abs(lam_ref) > 1e-6                    # companion splits the defective zero
     assert A.match_error(d0.eigenvalues, A.upper(lam_ref[el])) < TOL
-    d1 = modal.damp(ms, beta=0.01, alpha=0.3)      # rigid mode with alpha: real 0 and -alpha
+    d1 = modal.damp(ms, beta_s=0.01, alpha_1_s=0.3)      # rigid mode with alpha: real 0 and -alpha
     assert d1.n_jordan == 0
     real = np.sort(d1.eigenvalues[d1.is_real].real)
     assert np.allclose(real, [-0.3, 0.0], atol=1e-15)
@@ -115,7 +115,7 @@ def test_damp_critical_mode_is_a_jordan_pair():
     w = 2 * np.pi * 3.0
     ms = modal.ModalSet(freq_hz=[3.0, 5.0], shapes=[[0.5, 0.1], [0.2, -0.4]], coords=np.zeros((2, 3)),
                         component=[2, 2])
-    dms = modal.damp(ms, beta=2.0 / w)              # zeta = 1 exactly for the 3 Hz mode
+    dms = modal.damp(ms, beta_s=2.0 / w)              # zeta = 1 exactly for the 3 Hz mode
     assert dms.n_jordan == 1 and np.isclose(dms.jordan_sigma[0], -w)
     assert dms.attrs["health"]["n_jordan"] == 1 and dms.attrs["health"]["n_overdamped_modes"] == 1
 
@@ -134,7 +134,7 @@ def test_add_dampers_equals_quadratic_eigenproblem(nonsym, pairs):
     K, M = _chain(nonsym=nonsym)
     ms = A.modal_set(K, M)
     alpha, beta = 0.1, 0.002
-    dms = modal.damp(ms, beta, alpha)
+    dms = modal.damp(ms, beta_s=beta, alpha_1_s=alpha)
     Cd, c = _dampers(8, pairs)
     res = modal.add_dampers(dms, Cd, c)
     C = alpha * M + beta * K + Cd.T @ np.diag(c) @ Cd
@@ -156,7 +156,7 @@ def test_add_dampers_truncated_state_space_and_real_forms_agree():
     """With truncated modes the two forms of docs/modal.md span the same space: equal eigenvalues."""
     K, M = _chain(n=12)
     ms = A.modal_set(K, M).select_modes(np.arange(6))
-    dms = modal.damp(ms, 0.004, 0.2)
+    dms = modal.damp(ms, beta_s=0.004, alpha_1_s=0.2)
     Cd, c = _dampers(12)
     res = modal.add_dampers(dms, Cd, c)
     e_cplx = A.match_error(A.dms_spectrum(res), A.upper(_complex_state_space_eigenvalues(dms, Cd, c)))
@@ -167,7 +167,7 @@ def test_add_dampers_truncated_state_space_and_real_forms_agree():
 
 def test_add_dampers_on_rigid_free_chain():
     K, M = _chain(ground=None)
-    dms = modal.damp(A.modal_set(K, M), beta=0.003)
+    dms = modal.damp(A.modal_set(K, M), beta_s=0.003)
     assert dms.n_jordan == 1
     Cd = np.zeros((1, 8))
     Cd[0, 0] = 1.0
@@ -185,7 +185,7 @@ def test_add_dampers_lattice_rigid_modes_partly_touched():
     K, M, X, comp, _ = A.lattice(1, 1, 2, seed=2)
     ms = A.modal_set(K, M, X, comp)
     assert np.count_nonzero(ms.freq_hz == 0) == 6
-    dms = modal.damp(ms, beta=1e-4)
+    dms = modal.damp(ms, beta_s=1e-4)
     Cd = np.zeros((1, ms.ndof))
     Cd[0, 2] = 1.0                                       # u_z of node 0
     res = modal.add_dampers(dms, Cd, [3e3])
@@ -199,7 +199,7 @@ def test_add_dampers_lattice_rigid_modes_partly_touched():
 
 def test_add_dampers_twice_equals_once_and_zero_is_identity():
     K, M = _chain()
-    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    dms = modal.damp(A.modal_set(K, M), beta_s=0.002, alpha_1_s=0.1)
     Cd, c = _dampers(8)
     once = modal.add_dampers(dms, Cd, c)
     twice = modal.add_dampers(modal.add_dampers(dms, Cd[:1], c[:1]), Cd[1:], c[1:])
@@ -218,7 +218,7 @@ def test_add_dampers_degenerate_eigenvalues():
     K1, M1 = _chain(n=5)
     Z = np.zeros_like(K1)
     K, M = np.block([[K1, Z], [Z, K1]]), np.block([[M1, Z], [Z, M1]])
-    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    dms = modal.damp(A.modal_set(K, M), beta_s=0.002, alpha_1_s=0.1)
     Cd = np.zeros((2, 10))
     Cd[0, 0], Cd[1, 5] = 1.0, 1.0
     res = modal.add_dampers(dms, Cd, [30.0, 30.0])
@@ -241,7 +241,7 @@ def test_add_dampers_degenerate_eigenvalues_nonsymmetric(dense_correction, monke
     K1, M1 = _chain(n=5, nonsym=True)
     Z = np.zeros_like(K1)
     K, M = np.block([[K1, Z], [Z, K1]]), np.block([[M1, Z], [Z, M1]])
-    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    dms = modal.damp(A.modal_set(K, M), beta_s=0.002, alpha_1_s=0.1)
     assert not dms.is_symmetric
     Cd = np.zeros((2, 10))
     Cd[0, 0], Cd[1, 5] = 1.0, 1.0
@@ -262,7 +262,7 @@ def test_add_dampers_on_some_dofs_equals_the_full_result_there():
     """dofs=: the new shapes formed on the kept rows only (in row blocks) equal the full
     result's rows, Jordan modes and passed-through entries included."""
     K, M, X, comp, _ = A.lattice(1, 1, 2, seed=2)
-    dms = modal.damp(A.modal_set(K, M, X, comp), beta=1e-4)
+    dms = modal.damp(A.modal_set(K, M, X, comp), beta_s=1e-4)
     Cd = np.zeros((2, dms.ndof))
     Cd[0, 2], Cd[1, 7] = 1.0, 1.0
     full = modal.add_dampers(dms, Cd, [3e3, 1e3])
@@ -279,7 +279,7 @@ def test_add_dampers_on_some_dofs_equals_the_full_result_there():
 def test_add_dampers_nonsymmetric_with_rigid_mode():
     K, M = _chain(ground=None, nonsym=True)
     ms = A.modal_set(K, M)
-    dms = modal.damp(ms, beta=0.003)
+    dms = modal.damp(ms, beta_s=0.003)
     assert dms.n_jordan == 1 and not dms.is_symmetric
     Cd = np.zeros((1, 8))
     Cd[0, 3] = 1.0
@@ -296,7 +296,7 @@ def test_add_dampers_inverse_pencil_equals_the_direct_one(nonsym, monkeypatch):
     vectors ``F^-T P``) equals it solved as ``G = E2^-1 F`` (left vectors ``E2^-T P``;
     forced by a zero condition limit), and both the quadratic eigenproblem."""
     K, M = _chain(n=10, nonsym=nonsym)
-    dms = modal.damp(A.modal_set(K, M), 0.002, 0.1)
+    dms = modal.damp(A.modal_set(K, M), beta_s=0.002, alpha_1_s=0.1)
     Cd, c = _dampers(10)
     fast = modal.add_dampers(dms, Cd, c)
     monkeypatch.setattr(pencil, "LEFT_FROM_F_MAX_COND", 0.0)
@@ -408,9 +408,9 @@ def test_geev_many_reports_a_failed_worker(monkeypatch, tmp_path):
 def test_damped_modal_set_hdf5_roundtrip(tmp_path):
     K, M = _chain(ground=None, nonsym=True)
     ms = A.modal_set(K, M, groups={"rail": [0, 1]})
-    res = modal.add_dampers(modal.damp(ms, 0.05), np.eye(8)[5:6], [3.0])
+    res = modal.add_dampers(modal.damp(ms, beta_s=0.05), np.eye(8)[5:6], [3.0])
     assert res.n_jordan == 0
-    dms = modal.damp(ms, 0.05)                      # has a Jordan part and left shapes
+    dms = modal.damp(ms, beta_s=0.05)                      # has a Jordan part and left shapes
     for obj in (dms, res):
         obj.save(tmp_path / "d.h5")
         back = DampedModalSet.load(tmp_path / "d.h5")
@@ -438,10 +438,10 @@ def test_bad_input_raises():
     ms = A.modal_set(K, M)
     for bad in (-1e-3, np.nan, "x"):
         with pytest.raises(ValueError, match="beta"):
-            modal.damp(ms, bad)
+            modal.damp(ms, beta_s=bad)
         with pytest.raises(ValueError, match="alpha"):
-            modal.damp(ms, 0.0, bad)
-    dms = modal.damp(ms, 0.002)
+            modal.damp(ms, beta_s=0.0, alpha_1_s=bad)
+    dms = modal.damp(ms, beta_s=0.002)
     Cd = np.eye(8)[:2]
     with pytest.raises(ValueError, match=r"c \(damper coefficients, N s/m\) must be finite and >= 0; got \[-1.0\]"):
         modal.add_dampers(dms, Cd, [2.0, -1.0])

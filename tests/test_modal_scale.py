@@ -36,14 +36,14 @@ def test_scale_then_damp_is_exact_but_eq172_is_not():
     K, M = A.chain(m, np.linspace(1e3, 2e3, 5), 30.0)
     a, b, beta = 2.0, 0.8, 0.004
     ms = A.modal_set(K, M)
-    route = modal.damp(modal.scale(ms, a, b), beta)
-    direct = modal.damp(A.modal_set(a * K, b * M), beta)
+    route = modal.damp(modal.scale(ms, a, b), beta_s=beta)
+    direct = modal.damp(A.modal_set(a * K, b * M), beta_s=beta)
     assert A.match_error(A.dms_spectrum(route), A.dms_spectrum(direct)) < TOL
     f = np.array([1.0, 4.0, 9.0])
     H0 = A.direct_receptance(b * M, beta * a * K, a * K, f, np.arange(6), np.arange(6))
     H = irf.receptance(route, np.arange(6), np.arange(6), f)
     assert np.abs(H - H0).max() < 1e-10 * np.abs(H0).max()
-    eq172 = np.sqrt(a / b) * modal.damp(ms, beta).eigenvalues
+    eq172 = np.sqrt(a / b) * modal.damp(ms, beta_s=beta).eigenvalues
     assert A.match_error(eq172, direct.eigenvalues) > 1e-3
 
 

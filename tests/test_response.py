@@ -27,7 +27,7 @@ def _rail_irf(n_el=40, length=0.5, support=2.0e7, beta=2e-4, extra_damper=True):
     free = np.setdiff1d(np.arange(nd), [0, 1, nd - 2, nd - 1])     # clamped ends
     K, M = K[np.ix_(free, free)], M[np.ix_(free, free)]
     ms = A.modal_set(K, M, coords[free], comp[free])
-    dms = modal.damp(ms, beta)
+    dms = modal.damp(ms, beta_s=beta)
     if extra_damper:
         rows = np.zeros((len(w) - 2, ms.ndof))
         wi = np.flatnonzero(comp[free] == 2)

@@ -67,7 +67,7 @@ def test_modal_irf_matches_impulse_response(tmp_path):
     comp = np.array([2] * 6 + [0, 1, 2, 0, 1, 2])
     ms = ModalSet(freq_hz=np.sqrt(w2) / (2 * np.pi), shapes=phi / np.sqrt(50.0), coords=coords, component=comp,
                   groups={"track:rail": np.arange(6)[::-1], "ground:receivers": np.arange(6, 12)})
-    dms = modal.damp(ms, 1e-3)
+    dms = modal.damp(ms, beta_s=1e-3)
     irf = modal_irf(dms)
     assert np.all(np.diff(irf.rail_y_m) > 0)
     t = np.linspace(0, 0.05, 51)
@@ -96,7 +96,7 @@ def test_embankment_receivers_replace_the_ground_points_below_them():
     ms = ModalSet(freq_hz=[3.0, 5.0], shapes=np.arange(2 * n, dtype=float).reshape(n, 2) + 1, coords=coords,
                   component=comp, groups={"track:rail": np.array([2]), "ground:receivers": np.arange(9),
                                           "track:receivers": np.arange(9, 15)})
-    dms = modal.damp(ms, 1e-3)
+    dms = modal.damp(ms, beta_s=1e-3)
     irf = modal_irf(dms)
     np.testing.assert_array_equal(irf.receiver_u[0], dms.shapes[9:12])
     np.testing.assert_array_equal(irf.receiver_u[1], dms.shapes[12:15])

@@ -338,7 +338,7 @@ def test_damp_track_equals_direct_state_space():
     ms = track_modes(tr, 1e6)                       # all modes of the small model
     K, M, dofs = assemble_track(tr)
     assert ms.n_modes == K.shape[0]
-    d = damp_track(ms, tr, 4e-4)
+    d = damp_track(ms, tr, beta_s=4e-4)
     s = dofs.springs["rail_pad"]
     C = 4e-4 * K + dofs.T.T @ s.rows.T @ sp.diags(s.c_n_s_m) @ s.rows @ dofs.T
     n = K.shape[0]
@@ -353,7 +353,7 @@ def test_damp_track_equals_direct_state_space():
     print(f"{n} DOFs: {got.size} damped oscillatory roots, max relative mismatch {err:.1e}")
     assert err < 1e-9
     with pytest.raises(ValueError, match="another track"):
-        damp_track(ms, default_track(mesh_size_m=0.4, length_m=0.65, pad_stiffness_n_m=1e8), 4e-4)
+        damp_track(ms, default_track(mesh_size_m=0.4, length_m=0.65, pad_stiffness_n_m=1e8), beta_s=4e-4)
 
 
 def test_rail_static_flexibility_is_the_limit_of_the_modal_sum():

@@ -126,7 +126,7 @@ def test_a_trench_lowers_the_response_behind_it(unsplit, trenched):
     freq = np.linspace(20.0, 80.0, 61)
 
     def rms(ms, x_to):
-        dms = modal.damp(ms, 4e-4)
+        dms = modal.damp(ms, beta_s=4e-4)
         src, _ = ground.surface_points(dms, np.array([[1.0, 1.75]]), components=(2,))
         to, _ = ground.surface_points(dms, np.array([[x, 1.75] for x in x_to]), components=(2,))
         h = irf.receptance(dms, [int(d) for d in to[:, 0]], [int(src[0, 0])], freq)

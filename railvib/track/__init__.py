@@ -20,7 +20,7 @@ Public API
     stiffness), for :func:`railvib.modal.add_dampers`.
 ``rail_on_rigid_base(spec) -> (K, M, y)``
     The rail/pad part alone on a rigid base (for checks).
-``damp_track(modes, track, beta_s) -> DampedModalSet``
+``damp_track(modes, track, beta_s=...) -> DampedModalSet``
     Rayleigh damping (railvib.modal.damp) plus the rail-pad dampers
     (railvib.modal.add_dampers), as Sec. 5.3 prescribes; optionally the
     under-sleeper-pad / under-ballast-mat dampers.

@@ -54,8 +54,7 @@ def rail_pad_dampers(modes: ModalSet, track) -> tuple[np.ndarray, np.ndarray]:
     return c_sel, c
 
 
-def damp_track(modes: ModalSet, track, beta_s: float, alpha_1_s: float = 0.0, *,
-               dampers=("rail_pad",)):
+def damp_track(modes: ModalSet, track, *, beta_s: float, alpha_1_s: float = 0.0, dampers=("rail_pad",)):
     """Damped modes of the track (Rayleigh + discrete dampers).
 
     Parameters
@@ -63,8 +62,11 @@ def damp_track(modes: ModalSet, track, beta_s: float, alpha_1_s: float = 0.0, *,
     modes : ModalSet
         From :func:`railvib.track.track_modes` for the same ``track``.
     track : dict or TrackSpec
-    beta_s, alpha_1_s : float
-        Rayleigh coefficients, ``C = alpha M + beta K`` (thesis: beta = 0.0004 s).
+    beta_s : float
+        Stiffness-proportional Rayleigh coefficient beta of ``C = alpha M + beta K``, s
+        (thesis: 0.0004 s); keyword only.
+    alpha_1_s : float
+        Mass-proportional Rayleigh coefficient alpha, 1/s; default 0; keyword only.
     dampers : sequence of str
         Any of "rail_pad", "under_sleeper_pad", "under_ballast_mat" (the latter
         two need their layer in the track; they re-assemble the track once to
@@ -77,7 +79,7 @@ def damp_track(modes: ModalSet, track, beta_s: float, alpha_1_s: float = 0.0, *,
     from railvib import modal
 
     spec = _checked_spec(modes, track)
-    dms = modal.damp(modes, beta_s, alpha_1_s)
+    dms = modal.damp(modes, beta_s=beta_s, alpha_1_s=alpha_1_s)
     rows, coef = [], []
     for name in dampers:
         if name == "rail_pad":

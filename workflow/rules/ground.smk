@@ -124,7 +124,7 @@ rule damp_ground:
         section=section_damp_ground,
         expect=expected_inputs,
         beta_s=lambda wc: float(wc.beta),
-        alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha"],
+        alpha_1_s=lambda wc: ground_entry(wc.ground)["alpha_1_s"],
         code=STAGE_CODE["damp_ground"],
     resources:
         **stage_resources("damp_ground"),

@@ -50,7 +50,7 @@ def section_scale_ground(wc):
 
 
 def section_damp_ground(wc):
-    return dict(beta_s=float(wc.beta), alpha_1_s=ground_entry(wc.ground)["alpha"])
+    return dict(beta_s=float(wc.beta), alpha_1_s=ground_entry(wc.ground)["alpha_1_s"])
 
 
 def section_boundary_damp_ground(wc):
