@@ -376,24 +376,30 @@ class Plan:
             raise PlanError(f"unknown {what} {key!r}; the config defines {sorted(registry)}") from None
 
     def ground_entry(self, key: str) -> dict:
+        """The :attr:`grounds` entry of ground ``key``; PlanError naming the known keys."""
         return self._entry(self.grounds, "ground", key)
 
     def track_entry(self, key: str) -> dict:
+        """The :attr:`tracks` entry of track ``key``; PlanError naming the known keys."""
         return self._entry(self.tracks, "track", key)
 
     def system_entry(self, key: str) -> dict:
+        """The :attr:`systems` entry of track-ground system ``key``; PlanError naming the known keys."""
         return self._entry(self.systems, "track-ground system", key)
 
     def run_entry(self, key: str) -> dict:
+        """The :attr:`runs` entry of train run ``key``; PlanError naming the known keys."""
         return self._entry(self.runs, "train run", key)
 
     def ground_of(self, study: str, case: str) -> str:
+        """The key of the ground a case is built on; PlanError for an unknown case."""
         for key, entry in self.grounds.items():
             if (study, case) in entry["cases"]:
                 return key
         raise PlanError(f"no ground for study {study!r} case {case!r}")
 
     def track_of(self, study: str, case: str) -> str:
+        """The key of the track a case is built on; PlanError for an unknown case."""
         for key, entry in self.tracks.items():
             if (study, case) in entry["cases"]:
                 return key
@@ -468,6 +474,8 @@ class Plan:
                                 e_b, nu, rho_b, f_b, enrich, self.fd_scheme, self.held, blk["held_x0"])
 
     def base_layer_id(self, key: str, i: int) -> str:
+        """The layer id (:func:`railvib.naming.layer_id`) of :meth:`base_layer_spec`: the
+        layer eigen-analysis that block ``i`` of ground ``key`` is scaled from."""
         return naming.layer_id(self.base_layer_spec(key, i))
 
     def layer_specs(self) -> dict:
@@ -512,6 +520,7 @@ class Plan:
         return out
 
     def ground_layer_files(self, key: str) -> list:
+        """The scaled, placed layer files of ground ``key``, one per block, in block order."""
         return [f"results/ground/{key}/layer{i + 1}.h5" for i in range(len(self.ground_entry(key)["sets"]))]
 
     def ground_interfaces(self, key: str) -> list | None:
@@ -537,11 +546,14 @@ class Plan:
         return [f"results/ground/{key}/coupled.h5"] if self.held else self.ground_layer_files(key)
 
     def scale_ground_params(self, key: str) -> dict:
+        """What rule scale_ground does to ground ``key``: its E and rho over its family's
+        base ground's (:func:`add_ground_families`) and the fixing band it is cut at (Hz)."""
         e = self.ground_entry(key)
         f_fix = self.cfg["ground_mesh"]["f_max_hz"]["ground_fixing"]
         return dict(E_ratio=e["E_ratio"], rho_ratio=e["rho_ratio"], f_max_hz=f_fix, base_f_max_hz=f_fix)
 
     def scale_ground_input(self, key: str) -> str:
+        """The fixed ground of the base that ground ``key`` is scaled from."""
         return f"results/ground/{self.ground_entry(key)['base']}/fixed.h5"
 
     def ground_materials(self, key: str) -> list:
@@ -567,6 +579,7 @@ class Plan:
 
     # -------------------------------------------------------------- track, system, run
     def track_file(self, study: str, case: str) -> str:
+        """The finished (damped) track of a case."""
         key = self.track_of(study, case)
         return f"results/track/{key}/damped_beta{naming.fmt(self.tracks[key]['beta_s'])}.h5"
 

@@ -68,6 +68,7 @@ class Request:
     estimate_min: float     #: the estimated wall time before the margin
 
     def resources(self) -> dict:
+        """The Snakemake ``resources`` of the job: ``mem_mb`` (MB) and ``runtime`` (min)."""
         return dict(mem_mb=self.mem_mb, runtime=self.runtime)
 
 

@@ -118,13 +118,15 @@ def test_the_softer_thesis_ground_needs_more_than_the_reference():
     soft = dict(THESIS_MESH, materials=[(t, 0.8 * e, nu, rho) for t, e, nu, rho in THESIS_MESH["materials"]])
     gs = rvres.ground_sizes(specs, soft, held=False)
     assert gs["fixed"] / g["fixed"] == pytest.approx(0.8 ** -1.5, rel=1e-9)
-    ratio = rvres.boundary_damp_ground(gs["fixed"], 0).estimate_gb / rvres.boundary_damp_ground(g["fixed"], 0).estimate_gb
+    soft_gb = rvres.boundary_damp_ground(gs["fixed"], 0).estimate_gb
+    ratio = soft_gb / rvres.boundary_damp_ground(g["fixed"], 0).estimate_gb
     assert ratio == pytest.approx(1.95, rel=0.03)
 
 
 def test_request_margins_floors_and_refusals():
     r = rvres.request(8.0, 20.0, threads=2)
-    assert r.mem_mb == math.ceil(8.0 * rvres.MEM_MARGIN * 10) * 100 and r.runtime == math.ceil(20 * rvres.RUNTIME_MARGIN)
+    assert r.mem_mb == math.ceil(8.0 * rvres.MEM_MARGIN * 10) * 100
+    assert r.runtime == math.ceil(20 * rvres.RUNTIME_MARGIN)
     assert r.resources() == dict(mem_mb=r.mem_mb, runtime=r.runtime) and r.threads == 2
     tiny = rvres.request(0.01, 0.01)
     assert (tiny.mem_mb, tiny.runtime) == (rvres.MIN_MEM_MB, rvres.MIN_RUNTIME_MIN)
