@@ -11,6 +11,7 @@ from railvib.config import check_config_files  # noqa: E402  (standard library a
 if _Path("config/config.yaml").exists():  # before Snakemake reads it: a YAML error gets its line
     check_config_files(["config/config.yaml"])
 
+
 configfile: "config/config.yaml"
 
 

@@ -2,7 +2,6 @@
 # every file they make for a study. Light imports only (railvib.figlist: standard library).
 from railvib import figlist as rvfigs  # noqa: E402
 
-
 FIGURE_SPECS = {f["stem"]: f for s in config["studies"] for f in rvfigs.study_figures(config, s)}
 """Figure stem -> its catalogue entry (railvib.figlist.study_figures)."""
 
@@ -56,8 +55,10 @@ def figure_profiles(wc):
     if fig["kind"] != "profiles":
         return None
     runs = {c: run_entry(PLAN.run_of_case[(fig["study"], c)]) for c in figure_cases(fig)}
-    return dict(runs={c: r["unevenness"] for c, r in runs.items()},
-                y_max_m=max(r["speed_m_s"] * r["time"]["duration_s"] for r in runs.values()))
+    return dict(
+        runs={c: r["unevenness"] for c, r in runs.items()},
+        y_max_m=max(r["speed_m_s"] * r["time"]["duration_s"] for r in runs.values()),
+    )
 
 
 def resolved_band_hz():
@@ -72,29 +73,43 @@ def figure_caption(fig):
     study, cases = fig["study"], figure_cases(fig)
     labels = rvfigs.case_labels(config, study)
     sdef = config["studies"][study]
-    what = {"history": "Ground velocity (low-pass filtered as the indicators) against time",
-            "kbf_history": "KB_F(t), the DIN 4150-2 running r.m.s. (tau 0.125 s) of the KB-weighted velocity",
-            "spectrum": "Narrow-band Fourier amplitude (left, Hz axis) and one-third-octave levels (right, dB re "
-                        f"{config['indicators']['vdb']['v_ref_m_s']:g} m/s) of the ground velocity",
-            "distance": f"{rvfigs.QUANTITIES.get(fig['quantity'], '')} against distance from the track centre",
-            "axle_load": f"{rvfigs.QUANTITIES.get(fig['quantity'], '')} divided by each train's average axle load "
-                         "(Table 7-8, per 100 kN) against distance",
-            "profiles": "The rail unevenness profiles of the study's classes as the response synthesises them "
-                        "(same seed, wavelength band and components), over the rail the first wheel rolls over"}[fig["kind"]]
+    what = {
+        "history": "Ground velocity (low-pass filtered as the indicators) against time",
+        "kbf_history": "KB_F(t), the DIN 4150-2 running r.m.s. (tau 0.125 s) of the KB-weighted velocity",
+        "spectrum": "Narrow-band Fourier amplitude (left, Hz axis) and one-third-octave levels (right, dB re "
+        f"{config['indicators']['vdb']['v_ref_m_s']:g} m/s) of the ground velocity",
+        "distance": f"{rvfigs.QUANTITIES.get(fig['quantity'], '')} against distance from the track centre",
+        "axle_load": f"{rvfigs.QUANTITIES.get(fig['quantity'], '')} divided by each train's average axle load "
+        "(Table 7-8, per 100 kN) against distance",
+        "profiles": "The rail unevenness profiles of the study's classes as the response synthesises them "
+        "(same seed, wavelength band and components), over the rail the first wheel rolls over",
+    }[fig["kind"]]
     where = f" at {fig['distance_m']:g} m from the track centre" if fig["distance_m"] is not None else ""
     dirs = ", ".join(rvfigs.DIRECTION_NAMES[d] for d in fig["directions"])
-    thesis = (f"It reproduces thesis Figure {fig['thesis']} ({fig['title']})." if fig["thesis"] else
-              "The thesis draws no such figure; it shows the study's detail receivers (detail_receivers_m).")
+    thesis = (
+        f"It reproduces thesis Figure {fig['thesis']} ({fig['title']})."
+        if fig["thesis"]
+        else "The thesis draws no such figure; it shows the study's detail receivers (detail_receivers_m)."
+    )
     measured = measured_inputs(study, cases[0]) if fig["measured"] else []
-    over = (f" The measured record ({', '.join(measured)}, config ``validation.{rvfigs.validation_site(study)}"
-            ".measured``) is drawn black dashed and the difference in dB is in the CSV." if measured else
-            (" No measured record is configured (``validation."
-             f"{rvfigs.validation_site(study)}.measured``): the prediction only." if fig["measured"] else ""))
-    return (f"{what}{where}; {dirs}; cases {', '.join(labels[c] for c in cases)}. {thesis}{over}\n\n"
-            f"Made from config ``studies.{study}`` (Sec. {sdef['section']}: {sdef['description']}) "
-            f"with preset ``{config['preset']}``: the model resolves 0-{resolved_band_hz():g} Hz "
-            "(``ground_mesh.f_max_hz.track_ground_coupling``). Data: ``results/figures/"
-            f"{fig['stem']}.csv``.")
+    over = (
+        f" The measured record ({', '.join(measured)}, config ``validation.{rvfigs.validation_site(study)}"
+        ".measured``) is drawn black dashed and the difference in dB is in the CSV."
+        if measured
+        else (
+            " No measured record is configured (``validation."
+            f"{rvfigs.validation_site(study)}.measured``): the prediction only."
+            if fig["measured"]
+            else ""
+        )
+    )
+    return (
+        f"{what}{where}; {dirs}; cases {', '.join(labels[c] for c in cases)}. {thesis}{over}\n\n"
+        f"Made from config ``studies.{study}`` (Sec. {sdef['section']}: {sdef['description']}) "
+        f"with preset ``{config['preset']}``: the model resolves 0-{resolved_band_hz():g} Hz "
+        "(``ground_mesh.f_max_hz.track_ground_coupling``). Data: ``results/figures/"
+        f"{fig['stem']}.csv``."
+    )
 
 
 def figure_category(wc):

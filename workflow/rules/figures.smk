@@ -19,8 +19,12 @@ rule plot_figure:
     input:
         unpack(figure_inputs),
     output:
-        png=report("results/figures/{figure}.png", caption="../report/figure.rst", category=figure_category,
-                   subcategory=lambda wc: FIGURE_SPECS[wc.figure]["study"]),
+        png=report(
+            "results/figures/{figure}.png",
+            caption="../report/figure.rst",
+            category=figure_category,
+            subcategory=lambda wc: FIGURE_SPECS[wc.figure]["study"],
+        ),
         pdf="results/figures/{figure}.pdf",
         csv="results/figures/{figure}.csv",
     log:
@@ -28,16 +32,23 @@ rule plot_figure:
     params:
         expect=expected_inputs,
         figure=lambda wc: FIGURE_SPECS[wc.figure],
-        labels=lambda wc: {c: rvfigs.case_labels(config, FIGURE_SPECS[wc.figure]["study"])[c]
-                           for c in figure_cases(FIGURE_SPECS[wc.figure])},
+        labels=lambda wc: {
+            c: rvfigs.case_labels(config, FIGURE_SPECS[wc.figure]["study"])[c]
+            for c in figure_cases(FIGURE_SPECS[wc.figure])
+        },
         distances_m=config["receivers"]["distances_m"],
         settings=config["indicators"],
         band_hz=resolved_band_hz(),
         profiles=figure_profiles,
-        trains=lambda wc: {c: rvconfig.deep_merge(config["reference"], config["studies"][FIGURE_SPECS[wc.figure]["study"]]
-                                                  ["cases"][c] or {})["train"]
-                           for c in figure_cases(FIGURE_SPECS[wc.figure])},
-        rows=lambda wc: 3 * len(config["receivers"]["distances_m"]) * len(study_cases_of(FIGURE_SPECS[wc.figure]["study"])),
+        trains=lambda wc: {
+            c: rvconfig.deep_merge(
+                config["reference"], config["studies"][FIGURE_SPECS[wc.figure]["study"]]["cases"][c] or {}
+            )["train"]
+            for c in figure_cases(FIGURE_SPECS[wc.figure])
+        },
+        rows=lambda wc: (
+            3 * len(config["receivers"]["distances_m"]) * len(study_cases_of(FIGURE_SPECS[wc.figure]["study"]))
+        ),
         caption=lambda wc: figure_caption(FIGURE_SPECS[wc.figure]),
         code=STAGE_CODE["plot_figure"],
     wildcard_constraints:

@@ -21,10 +21,16 @@ def _ground_sizes(key):
     layers = entry["layers"]
     # a trench study's ground: its finer lateral spacing for both plan directions (an
     # upper bound of the chain DOFs) and one spec per block (the layer-1 blocks too)
-    mesh = dict(size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"], spacing_m=min(gm["spacing_m"], entry["spacing_x"]),
-                nz_cells_per_layer=gm["nz_cells_per_layer"], fd_scheme=fd_scheme(),
-                f_fix_hz=gm["f_max_hz"]["ground_fixing"], f_couple_hz=gm["f_max_hz"]["ground_coupling"],
-                materials=layers)
+    mesh = dict(
+        size_x_m=gm["size_x_m"],
+        size_y_m=gm["size_y_m"],
+        spacing_m=min(gm["spacing_m"], entry["spacing_x"]),
+        nz_cells_per_layer=gm["nz_cells_per_layer"],
+        fd_scheme=fd_scheme(),
+        f_fix_hz=gm["f_max_hz"]["ground_fixing"],
+        f_couple_hz=gm["f_max_hz"]["ground_coupling"],
+        materials=layers,
+    )
     specs = [base_layer_spec(key, i).as_dict() for i in range(len(entry["sets"]))]
     return specs, mesh, rvres.ground_sizes(specs, mesh, ground_held())
 
@@ -36,9 +42,12 @@ def _track_sizes(key):
     area = float(emb["height_m"]) * (float(emb["top_width_m"]) + float(emb["bottom_width_m"])) / 4 if emb else 0.0
     length = float(inputs["ground_mesh"]["size_y_m"])
     dofs = rvres.track_dofs(length, tm["element_size_m"], area, tm.get("embankment_element_size_m"))
-    return dict(dofs=dofs, embankment=bool(emb),
-                modes=rvres.track_mode_count(length, track_entry(key)["f_max_hz"], bool(emb)),
-                rail_nodes=rvres.rail_nodes(length, tm["element_size_m"]))
+    return dict(
+        dofs=dofs,
+        embankment=bool(emb),
+        modes=rvres.track_mode_count(length, track_entry(key)["f_max_hz"], bool(emb)),
+        rail_nodes=rvres.rail_nodes(length, tm["element_size_m"]),
+    )
 
 
 def _track_key(wc):
@@ -80,8 +89,9 @@ def stage_request(stage, wc):
     if stage == "response":
         run = run_entry(wc.run)
         steps = float(run["time"]["duration_s"]) / float(run["time"]["step_s"])
-        return rvres.response(g["fixed"] + t["modes"], t["rail_nodes"], steps,
-                              len(rvconfig.train_axle_positions(run["train"])), receivers)
+        return rvres.response(
+            g["fixed"] + t["modes"], t["rail_nodes"], steps, len(rvconfig.train_axle_positions(run["train"])), receivers
+        )
     raise ValueError(f"no resource model for stage {stage!r}")
 
 
@@ -92,5 +102,4 @@ def stage_threads(stage):
 
 def stage_resources(stage):
     """resources: of a heavy stage, each a function of the job's wildcards."""
-    return dict(mem_mb=lambda wc: stage_request(stage, wc).mem_mb,
-                runtime=lambda wc: stage_request(stage, wc).runtime)
+    return dict(mem_mb=lambda wc: stage_request(stage, wc).mem_mb, runtime=lambda wc: stage_request(stage, wc).runtime)

@@ -8,11 +8,17 @@ rule plot_mesh_study:
     input:
         layers=lambda wc: [layer_file(v) for v in mesh_study_layers().values()],
     output:
-        fig_freq_png=report("results/figures/fig4-5_mesh_size_frequencies.png",
-                            caption="../report/mesh_study.rst", category="Mesh size (Sec. 4.6)"),
+        fig_freq_png=report(
+            "results/figures/fig4-5_mesh_size_frequencies.png",
+            caption="../report/mesh_study.rst",
+            category="Mesh size (Sec. 4.6)",
+        ),
         fig_freq_pdf="results/figures/fig4-5_mesh_size_frequencies.pdf",
-        fig_conv_png=report("results/figures/fig4-6_mesh_size_convergence.png",
-                            caption="../report/mesh_study.rst", category="Mesh size (Sec. 4.6)"),
+        fig_conv_png=report(
+            "results/figures/fig4-6_mesh_size_convergence.png",
+            caption="../report/mesh_study.rst",
+            category="Mesh size (Sec. 4.6)",
+        ),
         fig_conv_pdf="results/figures/fig4-6_mesh_size_convergence.pdf",
         table="results/studies/mesh_size/table.csv",
     log:
@@ -53,8 +59,9 @@ rule study_indicators:
     case's response health (contact_loss_flag: a confirmed contact-loss case)."""
     input:
         indicators=lambda wc: [run_indicator_file(wc.study, c) for c in study_cases_of(wc.study)],
-        responses=lambda wc: [run_indicator_file(wc.study, c).replace("_indicators.csv", ".h5")
-                              for c in study_cases_of(wc.study)],
+        responses=lambda wc: [
+            run_indicator_file(wc.study, c).replace("_indicators.csv", ".h5") for c in study_cases_of(wc.study)
+        ],
     output:
         table="results/studies/{study}/indicators.csv",
     log:
@@ -85,11 +92,17 @@ for _study in [s for s in config["studies"] if rvstudies.study(s).distance_figur
         input:
             table=f"results/studies/{_study}/indicators.csv",
         output:
-            kb_png=report(f"results/figures/{_kb}.png", caption="../report/distance.rst",
-                          category="Parametric studies (Ch. 7, 8)"),
+            kb_png=report(
+                f"results/figures/{_kb}.png",
+                caption="../report/distance.rst",
+                category="Parametric studies (Ch. 7, 8)",
+            ),
             kb_pdf=f"results/figures/{_kb}.pdf",
-            ppv_png=report(f"results/figures/{_ppv}.png", caption="../report/distance.rst",
-                           category="Parametric studies (Ch. 7, 8)"),
+            ppv_png=report(
+                f"results/figures/{_ppv}.png",
+                caption="../report/distance.rst",
+                category="Parametric studies (Ch. 7, 8)",
+            ),
             ppv_pdf=f"results/figures/{_ppv}.pdf",
         log:
             f"logs/plot_study/{_study}.log",

@@ -12,8 +12,11 @@ rule surface_irf:
         "results/ground/{ground}/absorbing_beta{beta}.h5",
     output:
         h5="results/ground/{ground}/surface_irf_beta{beta}.h5",
-        fig=report("results/figures/ground_{ground}_beta{beta}_surface_irf.png", caption="../report/surface_irf.rst",
-                   category="Ground"),
+        fig=report(
+            "results/figures/ground_{ground}_beta{beta}_surface_irf.png",
+            caption="../report/surface_irf.rst",
+            category="Ground",
+        ),
     log:
         "logs/surface_irf/{ground}_beta{beta}.log",
     params:

@@ -10,11 +10,20 @@ from railvib import verify as rvverify  # noqa: E402
 
 # stage rule -> the kind of the file it writes (railvib.h5io.write_header)
 STAGE_KINDS = {
-    "layer_eigen": "ModalSet", "scale_layer": "ModalSet", "couple_ground": "ModalSet", "fix_ground": "ModalSet",
+    "layer_eigen": "ModalSet",
+    "scale_layer": "ModalSet",
+    "couple_ground": "ModalSet",
+    "fix_ground": "ModalSet",
     "scale_ground": "ModalSet",
-    "damp_ground": "DampedModalSet", "boundary_damp_ground": "DampedModalSet", "track_modes": "ModalSet",
-    "damp_track": "DampedModalSet", "rail_flexibility": "RailFlexibility", "couple_track": "DampedModalSet",
-    "irf": "ModalIRF", "response": "Response", "surface_irf": "surface_response",
+    "damp_ground": "DampedModalSet",
+    "boundary_damp_ground": "DampedModalSet",
+    "track_modes": "ModalSet",
+    "damp_track": "DampedModalSet",
+    "rail_flexibility": "RailFlexibility",
+    "couple_track": "DampedModalSet",
+    "irf": "ModalIRF",
+    "response": "Response",
+    "surface_irf": "surface_response",
 }
 
 
@@ -32,17 +41,21 @@ def section_scale_layer(wc):
 
 
 def section_couple_ground(wc):
-    out = dict(f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"],
-               constraint_spacing_m=ground_constraint_spacing())
-    if ground_interfaces(wc) is not None:    # a trench ground's face pairs (Sec. 8.3)
+    out = dict(
+        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_coupling"], constraint_spacing_m=ground_constraint_spacing()
+    )
+    if ground_interfaces(wc) is not None:  # a trench ground's face pairs (Sec. 8.3)
         out["interfaces"] = ground_interfaces(wc)
     return out
 
 
 def section_fix_ground(wc):
-    return dict(f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
-                size_y_m=config["ground_mesh"]["size_y_m"], constraint_spacing_m=ground_constraint_spacing(),
-                held=ground_held())
+    return dict(
+        f_max_hz=config["ground_mesh"]["f_max_hz"]["ground_fixing"],
+        size_y_m=config["ground_mesh"]["size_y_m"],
+        constraint_spacing_m=ground_constraint_spacing(),
+        held=ground_held(),
+    )
 
 
 def section_scale_ground(wc):
@@ -55,9 +68,16 @@ def section_damp_ground(wc):
 
 def section_boundary_damp_ground(wc):
     gm = config["ground_mesh"]
-    return dict(layers=ground_materials(wc), size_x_m=gm["size_x_m"], size_y_m=gm["size_y_m"],
-                spacing_m=ground_spacing(wc), nz_cells=gm["nz_cells_per_layer"], receivers_xy_m=receiver_points(),
-                track_half_width_m=track_footprint_half_width(), scheme=fd_scheme())
+    return dict(
+        layers=ground_materials(wc),
+        size_x_m=gm["size_x_m"],
+        size_y_m=gm["size_y_m"],
+        spacing_m=ground_spacing(wc),
+        nz_cells=gm["nz_cells_per_layer"],
+        receivers_xy_m=receiver_points(),
+        track_half_width_m=track_footprint_half_width(),
+        scheme=fd_scheme(),
+    )
 
 
 def section_track_modes(wc):
@@ -65,8 +85,9 @@ def section_track_modes(wc):
 
 
 def section_damp_track(wc):
-    return dict(inputs=track_entry(wc.track)["inputs"], beta_s=float(wc.beta),
-                alpha_1_s=track_entry(wc.track)["alpha_1_s"])
+    return dict(
+        inputs=track_entry(wc.track)["inputs"], beta_s=float(wc.beta), alpha_1_s=track_entry(wc.track)["alpha_1_s"]
+    )
 
 
 def section_rail_flexibility(wc):
