@@ -2,10 +2,12 @@
 track-ground system, and a smooth-rail passage at two speeds.
 
 For a modal set the static receptance of rail node i is the modal sum
-``sum_r U_ir W_ir / (-lambda_r)`` (m/N) plus the rail's residual flexibility for the
-truncated track modes (``ModalIRF.rail_residual``). On an infinite, uniform track it
-would not depend on the position along the track except at the sleepers; on the modal
-model it ripples where the truncated ground modes leave their mark. A wheel of load W
+``2 Re sum_r U_ir W_ir / (-lambda_r)`` (m/N) plus the rail's static correction
+(``ModalIRF.rail_residual``: the full track on the full ground minus the modal part,
+:mod:`railvib.statics`, or on a lattice ground the residual of the truncated track modes
+alone). On an infinite, uniform track it would not depend on the position along the
+track except at the sleepers; the modal part alone ripples where the truncated ground
+modes leave their mark, and the track modes' residual alone does not remove it. A wheel of load W
 at speed v riding over a ripple of amplitude dh and wavelength L sees an effective
 unevenness W dh at the frequency v / L, present on a perfectly smooth rail.
 
@@ -26,14 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-from railvib import vehicle
+from railvib import statics, vehicle
 from railvib.response import Response, simulate
 from railvib.system import ModalIRF
 
 
 def static_rail_flexibility(irf: ModalIRF) -> tuple[np.ndarray, np.ndarray]:
-    """(modal, residual) static point flexibility of every rail node, m/N, shape (n_rail,)."""
-    modal = np.real((irf.rail_u * irf.rail_w / (-irf.eigenvalues)[None, :]).sum(axis=1))
+    """(modal, residual) static point flexibility of every rail node, m/N, shape (n_rail,).
+
+    The modal part is ``2 Re sum_r U W / (-lambda_r)`` (:func:`railvib.statics.modal_static_flexibility`,
+    the IRFs' convention; before 2026-12-22 this benchmark printed half of it)."""
+    modal = np.diag(statics.modal_static_flexibility(irf.eigenvalues, irf.rail_u, irf.rail_w)).copy()
     res = np.zeros_like(modal) if irf.rail_residual is None else np.diag(np.atleast_2d(irf.rail_residual)).copy()
     return modal, res
 

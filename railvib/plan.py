@@ -358,6 +358,7 @@ class Plan:
             tk = self.track_of(study, case)
             system = dict(ground=self.ground_file(study, case), track=self.track_file(study, case),
                           rail_flexibility=f"results/track/{tk}/rail_flexibility.h5",
+                          ground_statics=self.ground_statics_file(self.ground_of(study, case)),
                           f_max_hz=float(gm["f_max_hz"]["track_ground_coupling"]),
                           constraint_spacing_m=gm.get("constraint_spacing_m"))
             skey = stage_key("s", system)
@@ -533,6 +534,28 @@ class Plan:
         if why is not None:
             raise PlanError(why)
         return [list(p) for p in trenchplan.ground_interfaces([b["name"] for b in entry["sets"]])]
+
+    def ground_statics_file(self, key: str) -> str | None:
+        """The full ground's static flexibility under the track (rule ground_statics,
+        :mod:`railvib.statics`): held SBP layers joined at every point only (their
+        coupled modes then converge to that joined block); None for lattice grounds,
+        whose rail keeps the track modes' residual alone."""
+        return f"results/ground/{key}/statics.h5" if self.held and self.fd_scheme == "sbp4" else None
+
+    def ground_statics_blocks(self, key: str) -> list:
+        """The blocks of ground ``key`` for :func:`railvib.statics.ground_blocks`: size,
+        spacing and corner (m), material, and whether the symmetry plane is held."""
+        gm = self.cfg["ground_mesh"]
+        entry = self.ground_entry(key)
+        nz = gm["nz_cells_per_layer"]
+        out = []
+        for blk in entry["sets"]:
+            t, E, nu, rho = entry["layers"][blk["i"]]
+            out.append(dict(size_m=[blk["width"], float(gm["size_y_m"]), t],
+                            spacing_m=[entry["spacing_x"], float(gm["spacing_m"]), t / nz],
+                            offset_m=[blk["x0"], 0.0, blk["depth"]], youngs_modulus_pa=E, poisson_ratio=nu,
+                            density_kg_m3=rho, held_x0=bool(blk["held_x0"])))
+        return out
 
     def ground_spacing(self, key: str):
         """In-plane spacing (m) of a ground: one float, or [hx, hy] on a trench study's grid."""

@@ -368,6 +368,32 @@ def couple_track(ground_modes: float, track_modes: float, chain: float, threads:
     return request(peak, minutes, threads)
 
 
+def statics_dofs(blocks: list) -> float:
+    """FD DOFs of the joined ground of :meth:`railvib.plan.Plan.ground_statics_blocks`
+    (three components on about ``(nx + 1)(ny + 1)(nz + 1)`` points per block)."""
+    n = 0.0
+    for b in blocks:
+        cells = [max(1, round(float(s) / float(h))) for s, h in zip(b["size_m"], b["spacing_m"])]
+        n += 3.0 * (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1)
+    return n
+
+
+def ground_statics(blocks: list) -> Request:
+    """``ground_statics``: the banded Cholesky factor of the joined ground, ``8 (b + 1) n``
+    bytes with the bandwidth b growing as the BFS levels' size, about ``n^(2/3)``;
+    measured on the default reference ground (41,864 DOFs, b = 5,760): band 1.93 GB,
+    26.7 s (railvib.statics.flexibility_at), held about twice (LAPACK's copy)."""
+    r = statics_dofs(blocks) / 44970.0
+    band_gb = 1.93 * r ** (5.0 / 3.0)
+    return request(BASE_GB + 2.2 * band_gb, 1.0 * r ** (7.0 / 3.0))
+
+
+def rail_statics(dofs: float, embankment: bool = False) -> Request:
+    """``rail_statics``: the track's sparse factor (as ``rail_flexibility``) and its solves
+    for the rail and the ground ties (18.8 s on the default reference track)."""
+    return rail_flexibility(dofs, embankment)
+
+
 def irf(modes: float, rail_nodes: float, receivers: int) -> Request:
     """``irf``: the coupled shapes read at the rail and receiver rows, complex, and the
     rail's static residual (rail_nodes^2): small beside the coupled file."""

@@ -7,6 +7,7 @@ import math
 import time
 
 import numpy as np
+import scipy.sparse as sp
 
 from railvib import h5io
 from railvib.modalset import ModalSet
@@ -94,6 +95,29 @@ def track_modes(track, f_max_hz: float, *, shift_hz: float = 0.5, dense_limit: i
                     mass_kg=dofs.mass_kg, attrs=attrs)
 
 
+def _track_factor(spec: TrackSpec):
+    """The FE track's stiffness factor and its kept-DOF map: ``(fac, tk, dofs)``."""
+    t0 = time.perf_counter()
+    K, _, dofs = assemble_track(spec)
+    tk = dofs.T[dofs.kept].tocsr()                # kept DOFs from the independent ones
+    # K is positive definite: LDL^T without pivoting, in the ordering with the smaller
+    # factor (SuperLU's COLAMD took 4.5 min on the default reference track)
+    fac = Factor(K, "superlu", inertia=False, ordering="mmd", spd=True)
+    bound = 2 * rcm_envelope(K) + K.shape[0]
+    if fac.fill > bound:
+        fac = Factor(K, "superlu", inertia=False, ordering="rcm", spd=True)
+    log.info("track static factor: %d DOFs, ordering %s, L + U %.3g entries (%.1f s)",
+             K.shape[0], fac.ordering, fac.fill, time.perf_counter() - t0)
+    return fac, tk, dofs
+
+
+def _solve_columns(fac, rhs: np.ndarray) -> np.ndarray:
+    X = np.empty_like(rhs)
+    for j in range(0, rhs.shape[1], 16):          # SuperLU: 16-32 right-hand sides per call are
+        X[:, j:j + 16] = fac.solve(np.ascontiguousarray(rhs[:, j:j + 16]))  # fastest per column
+    return X
+
+
 def rail_static_flexibility(track) -> np.ndarray:
     """Static flexibility of the vertical rail DOFs of the full FE track, m/N.
 
@@ -105,26 +129,42 @@ def rail_static_flexibility(track) -> np.ndarray:
     MacNeal 1971): the rail-pad and local rail compliance that modes to a few tens of
     Hz cannot carry.
     """
+    F_rr, _, _ = track_static_flexibility(track, None)
+    return F_rr
+
+
+def track_static_flexibility(track, rows) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """The FE track's static flexibility at its rail and at constraint combinations, m/N.
+
+    Parameters
+    ----------
+    track : dict or TrackSpec
+    rows : sparse (n_c, n_kept) or None
+        Combinations ``C u`` of the kept DOFs (the track-ground ties,
+        :func:`railvib.system.track_ground_constraints`' ``Ct``).
+
+    Returns
+    -------
+    F_rr : (n_rail, n_rail)
+        Vertical rail DOFs (group "rail" order) per unit vertical rail force.
+    F_rc : (n_rail, n_c) or None
+        Rail displacement per unit generalised force ``C^T`` of each row.
+    F_cc : (n_c, n_c) or None
+        ``C u`` per unit generalised force of each row.
+    """
     spec = TrackSpec.from_config(track)
-    t0 = time.perf_counter()
-    K, _, dofs = assemble_track(spec)
-    tk = dofs.T[dofs.kept].tocsr()
+    fac, tk, dofs = _track_factor(spec)
     rail = np.asarray(dofs.groups["rail"])
     B = tk[rail]                                  # (n_rail, n_q): rail DOFs from q
-    # K is positive definite: LDL^T without pivoting, in the ordering with the smaller
-    # factor (SuperLU's COLAMD took 4.5 min on the default reference track)
-    fac = Factor(K, "superlu", inertia=False, ordering="mmd", spd=True)
-    bound = 2 * rcm_envelope(K) + K.shape[0]
-    if fac.fill > bound:
-        fac = Factor(K, "superlu", inertia=False, ordering="rcm", spd=True)
-    log.info("rail flexibility: %d DOFs, %d rail nodes, ordering %s, L + U %.3g entries (%.1f s)",
-             K.shape[0], rail.size, fac.ordering, fac.fill, time.perf_counter() - t0)
-    rhs = B.T.toarray()
-    X = np.empty_like(rhs)
-    for j in range(0, rhs.shape[1], 16):          # SuperLU: 16-32 right-hand sides per call are
-        X[:, j:j + 16] = fac.solve(np.ascontiguousarray(rhs[:, j:j + 16]))  # fastest per column
-    F = np.asarray(B @ X)
-    return 0.5 * (F + F.T)
+    blocks = [B] if rows is None else [B, sp.csr_matrix(rows) @ tk]
+    R = sp.vstack(blocks, format="csr")
+    X = _solve_columns(fac, R.T.toarray())
+    F = np.asarray(R @ X)
+    F = 0.5 * (F + F.T)
+    n = rail.size
+    if rows is None:
+        return F, None, None
+    return F[:n, :n], F[:n, n:], F[n:, n:]
 
 
 def rail_residual_flexibility(modes: ModalSet, flexibility: np.ndarray) -> np.ndarray:

@@ -171,6 +171,30 @@ def ground_interfaces(wc):
     return PLAN.ground_interfaces(wc.ground)
 
 
+def ground_statics_blocks(wc):
+    return PLAN.ground_statics_blocks(wc.ground)
+
+
+def irf_inputs(wc):
+    """The coupled modes and the rail's static correction: the full rail flexibility
+    (rail_statics) where the ground is held SBP, else the track modes' residual."""
+    s = system_entry(wc.system)
+    out = dict(coupled=f"results/system/{wc.system}/coupled.h5")
+    if s["ground_statics"] is None:
+        out["rail"] = s["rail_flexibility"]
+    else:
+        out["statics"] = f"results/system/{wc.system}/rail_statics.h5"
+    return out
+
+
+def rail_statics_inputs(wc):
+    s = system_entry(wc.system)
+    if s["ground_statics"] is None:
+        raise ValueError(f"system {wc.system}: its ground is not held SBP joined at every point; no rail statics")
+    track_key = s["track"].split("/")[2]
+    return dict(ground=s["ground_statics"], track=f"results/track/{track_key}/modes.h5")
+
+
 def ground_spacing(wc):
     """A ground's in-plane spacing (m): one float, or [hx, hy] on a trench study's grid."""
     return PLAN.ground_spacing(wc.ground)

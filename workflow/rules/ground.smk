@@ -162,3 +162,27 @@ rule boundary_damp_ground:
         "../envs/railvib.yaml"
     script:
         "../scripts/boundary_damp_ground.py"
+
+
+rule ground_statics:
+    """Not a thesis step: the full (untruncated) ground's static flexibility at its
+    surface DOFs under the track, every held SBP block joined at every point, by one
+    banded Cholesky factorisation (railvib.statics). With the track's, it gives the
+    static correction of the truncated track-ground modes at the rail."""
+    output:
+        "results/ground/{ground}/statics.h5",
+    log:
+        "logs/ground_statics/{ground}.log",
+    params:
+        section=section_ground_statics,
+        expect=expected_inputs,
+        blocks=ground_statics_blocks,
+        track_half_width_m=track_footprint_half_width(),
+        code=STAGE_CODE["ground_statics"],
+    threads: stage_threads("ground_statics")
+    resources:
+        **stage_resources("ground_statics"),
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/ground_statics.py"

@@ -72,6 +72,11 @@ def stage_request(stage, wc):
         if stage == "boundary_damp_ground":
             return rvres.boundary_damp_ground(g["fixed"], g["chain"], threads)
         return getattr(rvres, stage)(g["fixed"], g["chain"], g["sides"])
+    if stage == "ground_statics":
+        return rvres.ground_statics(ground_statics_blocks(wc))
+    if stage == "rail_statics":
+        t = _track_sizes(system_entry(wc.system)["track"].split("/")[2])
+        return rvres.rail_statics(t["dofs"], t["embankment"])
     if stage in ("track_modes", "rail_flexibility", "damp_track"):
         t = _track_sizes(wc.track)
         if stage == "track_modes":

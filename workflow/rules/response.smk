@@ -28,12 +28,35 @@ rule couple_track:
         "../scripts/couple_track.py"
 
 
+rule rail_statics:
+    """Not a thesis step: the static flexibility of the rail nodes of the full FE track
+    on the full ground, tied at every ground surface DOF under the track
+    (railvib.statics); the irf subtracts what the coupled modes carry and adds the rest
+    to the rail as a quasi-static term."""
+    input:
+        unpack(rail_statics_inputs),
+    output:
+        "results/system/{system}/rail_statics.h5",
+    log:
+        "logs/rail_statics/{system}.log",
+    params:
+        section=section_rail_statics,
+        expect=expected_inputs,
+        inputs=lambda wc: track_entry(system_entry(wc.system)["track"].split("/")[2])["inputs"],
+        code=STAGE_CODE["rail_statics"],
+    resources:
+        **stage_resources("rail_statics"),
+    conda:
+        "../envs/railvib.yaml"
+    script:
+        "../scripts/rail_statics.py"
+
+
 rule irf:
     """Sec. 5.5: impulse response functions between the rail nodes (vertical) and from
     the rail nodes to the receivers (x, y, z), in modal form; sampled IRFs plotted."""
     input:
-        coupled="results/system/{system}/coupled.h5",
-        rail=lambda wc: system_entry(wc.system)["rail_flexibility"],
+        unpack(irf_inputs),
     output:
         irf="results/system/{system}/irf.h5",
         fig=report("results/system/{system}/irf.png", caption="../report/irf.rst", category="IRFs (Sec. 5.5)"),

@@ -20,6 +20,8 @@ STAGE_KINDS = {
     "track_modes": "ModalSet",
     "damp_track": "DampedModalSet",
     "rail_flexibility": "RailFlexibility",
+    "ground_statics": "GroundStatics",
+    "rail_statics": "RailStatics",
     "couple_track": "DampedModalSet",
     "irf": "ModalIRF",
     "response": "Response",
@@ -80,6 +82,10 @@ def section_boundary_damp_ground(wc):
     )
 
 
+def section_ground_statics(wc):
+    return dict(blocks=ground_statics_blocks(wc), track_half_width_m=track_footprint_half_width())
+
+
 def section_track_modes(wc):
     return dict(inputs=track_entry(wc.track)["inputs"], f_max_hz=track_entry(wc.track)["f_max_hz"])
 
@@ -92,6 +98,10 @@ def section_damp_track(wc):
 
 def section_rail_flexibility(wc):
     return dict(inputs=track_entry(wc.track)["inputs"])
+
+
+def section_rail_statics(wc):
+    return dict(ground_statics=system_entry(wc.system)["ground_statics"], track=system_entry(wc.system)["track"])
 
 
 def section_couple_track(wc):
