@@ -16,7 +16,8 @@ Run by hand, from the repository root::
     python benchmarks/rail_static_flexibility.py results/response/<run>.h5 [--speeds-km-h 100,300]
 
 The response file names the system (its irf.h5) and the run parameters (step, Hertz
-constant, run-in). Prints the static flexibility every 0.5 m and, per speed, the
+constant, run-in). Prints the static flexibility every 0.5 m, the range of the rail's point receptance
+along the model at a few frequencies (``--receptance-hz``) and, per speed, the
 smooth-rail vertical PPV at the receivers and the first wheel's contact force range
 (per unit static wheel load) in bands of its position along the model.
 """
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railvib import statics, vehicle
+from railvib import axle_loads, statics, vehicle
 from railvib.response import Response, simulate
 from railvib.system import ModalIRF
 
@@ -48,6 +49,8 @@ def main() -> None:
     ap.add_argument("response")
     ap.add_argument("--speeds-km-h", default="100,300")
     ap.add_argument("--train", default="thalys")
+    ap.add_argument("--receptance-hz", default="0,5,10,15,18.5,22,30",
+                    help="frequencies (Hz) at which to print the rail's point receptance range along y = 2..L-2 m")
     args = ap.parse_args()
     section = Response.load(args.response).attrs["provenance"]["workflow"]["config_section"]
     run = section.get("run", section)
@@ -61,15 +64,20 @@ def main() -> None:
           f"{y.size} rail nodes over {y[-1]:.2f} m")
     print(f"static point flexibility 2 m from the ends on: {1e9 * total[inner].min():.2f} to "
           f"{1e9 * total[inner].max():.2f} nm/N (modal part {1e9 * modal[inner].min():.2f} to "
-          f"{1e9 * modal[inner].max():.2f}, track residual {1e9 * res[inner].min():.2f} to "
+          f"{1e9 * modal[inner].max():.2f}, static correction {1e9 * res[inner].min():.2f} to "
           f"{1e9 * res[inner].max():.2f})")
     for yy in np.arange(0.0, y[-1] + 1e-9, 0.5):
         i = int(np.argmin(np.abs(y - yy)))
         print(f"  y {y[i]:6.2f} m  modal {1e9 * modal[i]:7.3f}  residual {1e9 * res[i]:7.3f}  "
               f"total {1e9 * total[i]:7.3f} nm/N")
+    ys = np.arange(2.0, y[-1] - 2.0 + 1e-9, 0.25)
+    for f_hz in [float(x) for x in args.receptance_hz.split(",") if x]:
+        amp = np.abs([axle_loads.rail_receptance(irf, yy, np.array([f_hz]))[0] for yy in ys])
+        print(f"rail point receptance at {f_hz:5.1f} Hz, y = 2..{y[-1] - 2.0:.2f} m: {1e9 * amp.min():6.2f} to "
+              f"{1e9 * amp.max():6.2f} nm/N (max/min {amp.max() / amp.min():.2f})", flush=True)
     tr = vehicle.train(args.train)
     h, k_h = float(run["time"]["step_s"]), float(run["contact"]["hertz_constant_n_m1_5"])
-    for kmh in [float(s) for s in args.speeds_km_h.split(",")]:
+    for kmh in [float(s) for s in args.speeds_km_h.split(",") if s]:
         v = kmh / 3.6
         duration = (run["run_in_m"] + y[-1] + float(tr.axle_positions_m[-1]) + 5.0) / v
         s = simulate(irf, tr, speed_m_s=v, step_s=h, k_h=k_h, run_in_m=run["run_in_m"],

@@ -80,3 +80,28 @@ def test_dominant_frequency_is_the_bogie_axle_passing_frequency():
         peak = fr[band][np.argmax(V[band])]
         hits += min(abs(peak / (n * f_axle) - 1) for n in (1, 2, 3)) < 0.15
     assert hits == len(files), (f_axle, hits, len(files))
+
+
+def test_the_wheels_see_a_uniform_static_support():
+    """The static rail flexibility the wheels see (modal sum plus the static correction of
+    railvib.statics) is uniform along the model away from its clamped ends: the sleepers'
+    ripple only (measured 14.82-15.62 nm/N on the reference system, 5.4 %). Before the
+    correction (modal sum plus the track modes' residual) it ranged 8.9-19.6 nm/N."""
+    from railvib import statics
+    from railvib.system import ModalIRF
+
+    files = [f for f in sorted(glob.glob(str(REPO / "results" / "system" / "*" / "irf.h5")))]
+    checked = 0
+    for f in files:
+        irf = ModalIRF.load(f)
+        if not str(irf.attrs.get("health", {}).get("static_correction", "")).startswith("full"):
+            continue
+        total = np.diag(statics.modal_static_flexibility(irf.eigenvalues, irf.rail_u, irf.rail_w) + irf.rail_residual)
+        y = irf.rail_y_m
+        inner = total[(y > 2.0) & (y < y[-1] - 2.0)]
+        assert inner.max() / inner.min() < 1.10, (f, inner.min(), inner.max())
+        ev = np.linalg.eigvalsh(irf.rail_residual)
+        assert ev.min() > -1e-6 * ev.max(), (f, ev.min())
+        checked += 1
+    if not checked:
+        pytest.skip("no IRF with the full static correction in results/")
