@@ -24,6 +24,8 @@ from railvib.config import (
     study_cases,
     validate_config,
 )
+from config_edit import set_key
+
 from railvib.material import Material
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -191,10 +193,7 @@ def _layer(i, key, value):
 
 def _set(path, value):
     def edit(c):
-        node = c
-        for k in path[:-1]:
-            node = node[k]
-        node[path[-1]] = value
+        set_key(c, path, value)
     return edit
 
 

@@ -15,13 +15,12 @@ machine at load 10 (job times summed: track_modes 376 s, response 255 s, fix_gro
 import json
 import re
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 import yaml
-from workflow_copy import copy_workflow
+from workflow_copy import copy_workflow, run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = [pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed"),
@@ -47,10 +46,7 @@ CONFIGS = ("config/config.yaml", "tiny.yaml", "short.yaml")
 
 
 def _snakemake(workdir: Path, *args, timeout=1800, check=True):
-    cmd = [sys.executable, "-m", "snakemake", "--configfile", *CONFIGS, *args]
-    res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
-    if check and res.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-4000:]}\n{res.stderr[-4000:]}")
+    res = run_snakemake(workdir, *args, configs=CONFIGS, check=check, timeout=timeout, tail=4000)
     return res.stdout + res.stderr
 
 

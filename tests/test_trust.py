@@ -22,8 +22,9 @@ import pytest
 import yaml
 
 from railvib import h5io, verify
+from config_edit import set_key
 from railvib.modalset import ModalSet
-from workflow_copy import copy_workflow
+from workflow_copy import copy_workflow, run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -245,10 +246,7 @@ def _set_path(cfg, path, value):
     import copy
 
     out = copy.deepcopy(cfg)
-    node = out
-    for k in path[:-1]:
-        node = node[k]
-    node[path[-1]] = value
+    set_key(out, path, value)
     return out
 
 
@@ -416,20 +414,12 @@ needs_snakemake = pytest.mark.skipif(shutil.which("snakemake") is None, reason="
 TARGET = "study_reference"
 
 
-def _snake(wd: Path, *args, check=True, configs=("config/config.yaml", "tiny.yaml"), timeout=900):
-    cmd = [sys.executable, "-m", "snakemake", "--configfile", *configs, *args]
-    res = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, timeout=timeout)
-    if check and res.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
-    return res
-
-
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """The tiny ground's reference study, run once (about a minute on 2 cores)."""
     wd = tmp_path_factory.mktemp("trust")
     copy_workflow(wd)
-    _snake(wd, "-c2", "--", TARGET)
+    run_snakemake(wd, "-c2", "--", TARGET)
     return wd
 
 
@@ -468,7 +458,7 @@ def test_finished_run_records_what_the_workflow_expects(run_dir):
         "import json, glob\n"
         'print("EXPECT=" + json.dumps({p: stage_expectation(p) for p in sorted(glob.glob("results/**/*.h5", '
         'recursive=True))}))\n')
-    res = _snake(run_dir, "-s", "probe_expect.smk", "-n", "--quiet", "rules", "--", TARGET)
+    res = run_snakemake(run_dir, "-s", "probe_expect.smk", "-n", "--quiet", "rules", "--", TARGET)
     expect = yaml.safe_load(re.search(r"^EXPECT=(.*)$", res.stdout + res.stderr, re.M).group(1))
     stages = {e["stage"] for e in expect.values() if e}
     assert {"layer_eigen", "scale_layer", "fix_ground", "damp_ground", "boundary_damp_ground", "track_modes",
@@ -485,7 +475,7 @@ def test_finished_run_records_what_the_workflow_expects(run_dir):
 def test_swapped_layer_stops_the_reader(probe):
     layer1 = _one(probe, "results/ground/*/layer1.h5")
     shutil.copy(layer1.with_name("layer2.h5"), layer1)             # as `cp` does: a new mtime
-    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+    _refused(run_snakemake(probe, "-c1", "--", TARGET, check=False),
              r"layer1\.h5 is not the file the workflow expects \(read by rule fix_ground\)",
              r"records config hash \w+ \(section .*\"name\": \"layer_2\"", r"expected \w+ from the current config",
              r"snakemake --forcerun scale_layer <target>")
@@ -495,7 +485,7 @@ def test_swapped_layer_stops_the_reader(probe):
 def test_tampered_layer_stops_the_reader(probe):
     with h5py.File(_one(probe, "results/ground/*/layer1.h5"), "a") as h5:
         h5["freq_hz"][10:] *= 2
-    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+    _refused(run_snakemake(probe, "-c1", "--", TARGET, check=False),
              r"layer1\.h5 has been modified or damaged since it was written: the checksum of freq_hz differs",
              r"--forcerun scale_layer")
 
@@ -507,11 +497,11 @@ def test_tampered_response_refused_and_rebuilt(probe):
     resp = _one(probe, "results/response/r*.h5")
     with h5py.File(resp, "a") as h5:
         h5["receiver_velocity_m_s"][...] *= 10
-    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+    _refused(run_snakemake(probe, "-c1", "--", TARGET, check=False),
              r"r\w+\.h5 has been modified or damaged .*receiver_velocity_m_s .*\(read by rule indicators\)",
              r"--forcerun response")
     before = _table(probe)
-    _snake(probe, "-c2", "--forcerun", "response", "--", TARGET)
+    run_snakemake(probe, "-c2", "--forcerun", "response", "--", TARGET)
     assert _table(probe) == before
 
 
@@ -523,8 +513,8 @@ def test_truncated_file_with_old_mtime_refused_when_read(probe):
     st = layer.stat()
     layer.write_bytes(layer.read_bytes()[: st.st_size // 3])
     os.utime(layer, ns=(st.st_atime_ns, st.st_mtime_ns))
-    assert "Nothing to be done" in _snake(probe, "-n", "--", TARGET).stdout
-    _refused(_snake(probe, "-c1", "--forcerun", "fix_ground", "--", TARGET, check=False),
+    assert "Nothing to be done" in run_snakemake(probe, "-n", "--", TARGET).stdout
+    _refused(run_snakemake(probe, "-c1", "--forcerun", "fix_ground", "--", TARGET, check=False),
              r"layer3\.h5 is not a readable HDF5 file .*\(read by rule fix_ground\); rebuild it: "
              r"`snakemake --forcerun scale_layer")
 
@@ -559,8 +549,8 @@ def test_sigkill_then_rerun_gives_identical_indicators(probe):
     assert not (probe / "results" / "response" / f"{resp}.h5").exists()
     stale = probe / "results" / "response" / f".{resp}.h5.999999999.tmp.h5"
     stale.write_bytes(b"\0" * 4096)                      # what a writer killed in its HDF5 write leaves
-    _snake(probe, "-c1", "--unlock")
-    res = _snake(probe, "-c2", "--rerun-incomplete", "--", TARGET)
+    run_snakemake(probe, "-c1", "--unlock")
+    res = run_snakemake(probe, "-c2", "--rerun-incomplete", "--", TARGET)
     assert "rule response:" in res.stdout + res.stderr
     assert _table(probe) == before
     assert not list((probe / "results").rglob("*.tmp.h5"))
@@ -570,7 +560,7 @@ def test_sigkill_then_rerun_gives_identical_indicators(probe):
 def test_garbage_indicator_csv_refused(probe):
     csv_path = _one(probe, "results/response/r*_indicators.csv")
     csv_path.write_text("garbage,,,\n")
-    _refused(_snake(probe, "-c1", "--", TARGET, check=False),
+    _refused(run_snakemake(probe, "-c1", "--", TARGET, check=False),
              r"_indicators\.csv: header \['garbage', '', '', ''\] is not an indicator table's",
              r"--forcerun indicators")
 
@@ -586,13 +576,13 @@ def plan_dir(tmp_path_factory):
 @needs_snakemake
 def test_duplicate_key_in_configfile_refused(plan_dir):
     (plan_dir / "dup.yaml").write_text("time:\n  step_s: 0.0005\n  step_s: 0.001\n")
-    _refused(_snake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "dup.yaml"),
-                    check=False), r"dup\.yaml: duplicate key 'step_s' at line 3, column 3")
+    _refused(run_snakemake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "dup.yaml"),
+                           check=False), r"dup\.yaml: duplicate key 'step_s' at line 3, column 3")
 
 
 @needs_snakemake
 def test_unknown_study_refused_with_the_list(plan_dir):
-    _refused(_snake(plan_dir, "-n", "--", "results/studies/no_such_study/indicators.csv", check=False),
+    _refused(run_snakemake(plan_dir, "-n", "--", "results/studies/no_such_study/indicators.csv", check=False),
              r"unknown study 'no_such_study' \(no cases in the config\); the studies with cases: \[.*'reference'")
 
 
@@ -600,7 +590,7 @@ def test_unknown_study_refused_with_the_list(plan_dir):
 def test_description_is_data_not_a_template(plan_dir):
     (plan_dir / "desc.yaml").write_text(yaml.safe_dump(
         {"studies": {"reference": {"description": "Reference {ground} $\\undefinedmacro$"}}}))
-    res = _snake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "desc.yaml"))
+    res = run_snakemake(plan_dir, "-n", "--", TARGET, configs=("config/config.yaml", "tiny.yaml", "desc.yaml"))
     assert "plot_reference" in res.stdout
 
 
@@ -613,6 +603,7 @@ def test_yaml_error_in_default_config_named_with_its_line(plan_dir, tmp_path):
     assert "\n  step_s: 5.0e-4 " in text
     cfg.write_text(text.replace("\n  step_s: 5.0e-4 ", "\n  step_s: [5.0e-4 "))
     line = text[:text.index("\n  step_s: 5.0e-4 ")].count("\n") + 2
-    _refused(_snake(wd, "-n", "--", TARGET, check=False, configs=("tiny.yaml",)),   # the default read by the Snakefile
+    _refused(run_snakemake(wd, "-n", "--", TARGET, check=False,
+                           configs=("tiny.yaml",)),   # the default read by the Snakefile
              rf"config/config\.yaml, line {line + 1}, column \d+: invalid YAML: while parsing a flow sequence "
              rf"\(from line {line}\)")

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from workflow_copy import copy_workflow
+from workflow_copy import copy_workflow, run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(shutil.which("snakemake") is None, reason="snakemake not installed")
@@ -39,11 +39,7 @@ def _jobs(text: str) -> dict:
 
 
 def _run(workdir: Path, *args, check=True):
-    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/config.yaml", "tiny.yaml", *args]
-    res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=1200)
-    if check and res.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
-    return res
+    return run_snakemake(workdir, *args, check=check, timeout=1200)
 
 
 @pytest.fixture(scope="module")
