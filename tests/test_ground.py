@@ -249,6 +249,17 @@ def block():
     return dict(grid=grid, k=k, m=m, e_op=e_op, coords=coords, comp=comp, virtual=virtual, full=full)
 
 
+def _fixed_in_bands(full, C):
+    """(band, ``modal.fix`` of ``full`` below it) for each of FIX_BANDS, one at a time;
+    asserts that none warns of a truncated spectrum (SpectrumWarning)."""
+    for band in FIX_BANDS:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            got = modal.fix(full.below(band), C, 250.0)
+        assert not [w for w in caught if issubclass(w.category, SpectrumWarning)], band
+        yield band, got
+
+
 def _x0_normal(ms):
     """Rows fixing the real (grid) normal DOFs u_x on x = 0: the symmetry plane."""
     virtual = np.zeros(ms.ndof, bool)
@@ -288,11 +299,7 @@ def test_symmetry_plane_fixing_equals_deleting_the_grid_dofs(block):
     assert proj_err < 1e-6, proj_err
     n = N_FIX + 3
     errs = []
-    for band in FIX_BANDS:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            got = modal.fix(full.below(band), C, 250.0)
-        assert not [w for w in caught if issubclass(w.category, SpectrumWarning)], band
+    for band, got in _fixed_in_bands(full, C):
         errs.append(float(np.abs(_rel(got.freq_hz[3:n], f_ref[3:n])).max()))
         assert np.count_nonzero(got.freq_hz == 0.0) == 3
     msg = f"max rel error of the lowest {N_FIX} elastic modes by band {dict(zip(FIX_BANDS, errs))}"
@@ -332,11 +339,7 @@ def test_sec_5_4_fixing_removes_every_rigid_mode_and_matches_the_constrained_blo
     assert freq_err < 1e-8, _table(exact.freq_hz[:n], f_ref[:n])
     assert proj_err < 1e-6, proj_err
     errs = []
-    for band in FIX_BANDS:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            got = modal.fix(full.below(band), C, 250.0)
-        assert not [w for w in caught if issubclass(w.category, SpectrumWarning)], band
+    for band, got in _fixed_in_bands(full, C):
         assert np.count_nonzero(got.freq_hz == 0.0) == 0
         assert got.freq_hz[0] > 0.9 * f_ref[0], (band, got.freq_hz[:3], f_ref[:3])
         errs.append(float(np.abs(_rel(got.freq_hz[:N_FIX], f_ref[:N_FIX])).max()))
