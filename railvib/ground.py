@@ -234,37 +234,30 @@ def boundary_dampers(ms: ModalSet, layers: list[tuple[str, SoilLayer]], *, size_
     for name, mat in layers:
         tops.append(depth)
         depth += mat.thickness_m
-    total_depth = depth
     idx_all, c_all = [], []
     if scheme not in ("w-afda", "sbp4"):
         raise ValueError(f"scheme must be 'w-afda' or 'sbp4'; got {scheme!r}")
     hx, hy = np.broadcast_to(np.asarray(spacing_xy_m, dtype=float), (2,))
     cells_xy = (int(round(size_x_m / hx)), int(round(size_y_m / hy)))
-    bounds = ((0.0, size_x_m), (0.0, size_y_m), (0.0, total_depth))
     for (name, mat), top in zip(layers, tops):
         hz = mat.thickness_m / nz_cells
         m = mat.material
         rho, vp, vs = m.density_kg_m3, m.p_wave_speed_m_s, m.shear_wave_speed_m_s
+        layer_bounds = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
+        damped = []     # (group, normal axis, in-face spacings), far side first
         if "far_side" in faces:
-            idx = ms.group(f"{name}:face_x1")
-            lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
-            if scheme == "sbp4":
-                area = sbp_face_area(ms.coords[idx], ms.component[idx], 0, lb, (*cells_xy, nz_cells))
-            else:
-                area = tributary_area(ms.coords[idx], 0, lb, (hy, hz))
-            c = np.where(ms.component[idx] == 0, rho * vp, rho * vs) * area
-            idx_all.append(idx)
-            c_all.append(c)
+            damped.append((f"{name}:face_x1", 0, (hy, hz)))
         if "bottom" in faces and name == layers[-1][0]:
-            idx = ms.group(f"{name}:face_z1")
+            damped.append((f"{name}:face_z1", 2, (hx, hy)))
+        for group, normal, spacing in damped:
+            idx = ms.group(group)
             if scheme == "sbp4":
-                lb = ((0.0, size_x_m), (0.0, size_y_m), (top, top + mat.thickness_m))
-                area = sbp_face_area(ms.coords[idx], ms.component[idx], 2, lb, (*cells_xy, nz_cells))
+                area = sbp_face_area(ms.coords[idx], ms.component[idx], normal, layer_bounds,
+                                     (*cells_xy, nz_cells))
             else:
-                area = tributary_area(ms.coords[idx], 2, bounds, (hx, hy))
-            c = np.where(ms.component[idx] == 2, rho * vp, rho * vs) * area
+                area = tributary_area(ms.coords[idx], normal, layer_bounds, spacing)
             idx_all.append(idx)
-            c_all.append(c)
+            c_all.append(np.where(ms.component[idx] == normal, rho * vp, rho * vs) * area)
     idx = np.concatenate(idx_all)
     c = np.concatenate(c_all)
     if scheme == "sbp4":    # an edge DOF on both faces gets both faces' dampers
