@@ -335,6 +335,15 @@ def vdb(v, sampling_rate_hz: float, v_ref: float = FTA_V_REF_M_S, averaging_s: f
 
 
 # ---------------------------------------------------------------- 1/3 octaves
+def _one_sided(bins: np.ndarray, n: int) -> np.ndarray:
+    """``bins``, shape (..., n // 2 + 1), of the rfft of a real n-sample record, made one-sided:
+    every bin doubled in place but DC and (n even) Nyquist, which have no mirror; returns it."""
+    bins[..., 1:] *= 2.0
+    if n % 2 == 0:
+        bins[..., -1] /= 2.0
+    return bins
+
+
 def _nominal_label(f_exact: float) -> float:
     """IEC 61260-1 Annex E nominal label of an exact base-10 third-octave midband."""
     decade = np.floor(np.log10(f_exact) + 1e-9)
@@ -444,10 +453,7 @@ def third_octave_levels(v, sampling_rate_hz: float, f_min_hz: float = 1.0, f_max
                          f"(resolution {df:.4g} Hz > band width {width_lo:.4g} Hz); "
                          f"need at least {n_need} samples ({n_need / sampling_rate_hz:.3g} s)")
     spec = np.fft.rfft(arr, axis=-1)
-    power = np.abs(spec) ** 2 / n**2
-    power[..., 1:] *= 2.0
-    if n % 2 == 0:
-        power[..., -1] /= 2.0  # the Nyquist bin is not doubled
+    power = _one_sided(np.abs(spec) ** 2 / n**2, n)
     freq = np.fft.rfftfreq(n, 1.0 / sampling_rate_hz)
     ms = np.stack([power[..., (freq >= lo) & (freq < hi)].sum(axis=-1) for lo, hi in edges],
                   axis=-1)
@@ -484,8 +490,5 @@ def velocity_spectrum(v, sampling_rate_hz: float) -> tuple[np.ndarray, np.ndarra
     sampling_rate_hz = _check_positive(sampling_rate_hz, "sampling_rate_hz")
     arr = _as_signal(v, min_samples=2)
     n = arr.shape[-1]
-    amp = np.abs(np.fft.rfft(arr, axis=-1)) / sampling_rate_hz
-    amp[..., 1:] *= 2.0
-    if n % 2 == 0:
-        amp[..., -1] /= 2.0
+    amp = _one_sided(np.abs(np.fft.rfft(arr, axis=-1)) / sampling_rate_hz, n)
     return np.fft.rfftfreq(n, 1.0 / sampling_rate_hz), amp
