@@ -89,6 +89,22 @@ def main() -> None:
         rng = "; ".join(f"{a:.0f}-{b:.0f} m: {f.min():.2f}-{f.max():.2f}" for a, b, f in sel if f.size)
         print(f"{args.train} {kmh:.0f} km/h, smooth rail: vertical PPV (mm/s) {np.round(ppv, 2).tolist()}; "
               f"first wheel F/W by position: {rng}", flush=True)
+        # where the first receiver's vertical velocity has its energy, and whether its
+        # largest samples come while an axle enters or leaves the model (clamped ends)
+        vz = s.receiver_velocity_m_s[0, 2]
+        amp, f_hz = np.abs(np.fft.rfft(vz)), np.fft.rfftfreq(vz.size, h)
+        edges = [0.0, 5.0, 12.0, 20.0, 28.0, 36.0, 0.5 / h]
+        share = [float((amp[(f_hz >= a) & (f_hz < b)] ** 2).sum()) for a, b in zip(edges[:-1], edges[1:])]
+        share = np.asarray(share) / sum(share)
+        top = np.argsort(np.abs(vz))[-50:]
+        at_end = sum(bool(np.any((np.abs(s.axle_y_m[:, j]) < 2.0) | (np.abs(s.axle_y_m[:, j] - y[-1]) < 2.0)))
+                     for j in top)
+        inside = (s.axle_y_m > 4.0) & (s.axle_y_m < y[-1] - 4.0)
+        f_all = s.contact_force_n / tr.wheel_loads_n[:, None]
+        print(f"  receiver 0 energy by band {[f'{a:g}-{b:g} Hz' for a, b in zip(edges[:-2], edges[1:-1])]}+: "
+              f"{np.round(share, 3).tolist()}; of its 50 largest samples {at_end} with an axle within 2 m of "
+              f"a model end; every wheel 4 m inside the ends: F/W {f_all[inside].min():.2f}-{f_all[inside].max():.2f}",
+              flush=True)
 
 
 if __name__ == "__main__":
