@@ -250,67 +250,49 @@ def modal_static_flexibility(eigenvalues, u, w) -> np.ndarray:
 
 
 def static_correction(F_full, F_modal, rail_y_m) -> tuple[np.ndarray, dict]:
-    """``R = F_full - F_modal`` and the figures that show what it corrects.
+    """``R = F_full - F_modal``, made positive semi-definite, and the figures that show
+    what it corrects.
+
+    A cut modal series of a stiffer-than-full (Ritz) model leaves a positive
+    semi-definite residual. The coupled modes tie the track to the ground at a thinned
+    lattice only (Sec. 3.10), so where the track is soft against the ground (a soft
+    ballast, mat or embankment) the modes can carry more flexibility at some rail nodes
+    than the continuously tied full model has: ``R`` then has negative eigenvalues. As an
+    instantaneous term a negative flexibility would make the wheel's contact problem
+    ill-posed (a contact Newton iteration diverged on such a case), so the negative part
+    is removed: ``R`` is replaced by its nearest positive semi-definite matrix (negative
+    eigenvalues set to zero), and the health says by how much.
 
     Returns
     -------
-    R : (n, n) float, symmetric, m/N
+    R : (n, n) float, symmetric positive semi-definite, m/N
     health : dict
         Point flexibilities (diagonal) 2 m inside the rail ends, nm/N: ``full_min/max``,
-        ``modal_min/max``; ``residual_min_eigenvalue_m_n`` and ``residual_max_eigenvalue_m_n``
-        (a truncated modal sum of an undamped system leaves a positive semi-definite
-        residual; a clearly negative eigenvalue means the modes carry flexibility that
-        the full model has not).
+        ``modal_min/max`` and ``total_min/max`` (modal plus ``R``: what the wheels see);
+        ``residual_min_eigenvalue_m_n`` and ``residual_max_eigenvalue_m_n`` of
+        ``F_full - F_modal`` before the clipping; ``residual_clipped_fraction``: the
+        largest diagonal entry of the removed part over the largest of ``R``.
     """
     F_full, F_modal = np.asarray(F_full, float), np.asarray(F_modal, float)
     R = F_full - F_modal
     R = 0.5 * (R + R.T)
+    ev, vec = np.linalg.eigh(R)
+    removed = (vec * np.minimum(ev, 0.0)) @ vec.T
+    if ev.min() < 0.0:
+        R = (vec * np.maximum(ev, 0.0)) @ vec.T
+        R = 0.5 * (R + R.T)
     y = np.asarray(rail_y_m, float)
     inner = (y > y.min() + 2.0) & (y < y.max() - 2.0)
     if not inner.any():
         inner = np.ones(y.size, bool)
-    ev = np.linalg.eigvalsh(R)
-    d_full, d_modal = np.diag(F_full)[inner], np.diag(F_modal)[inner]
+    d_full, d_modal, d_total = np.diag(F_full)[inner], np.diag(F_modal)[inner], np.diag(F_modal + R)[inner]
+    scale = float(np.abs(np.diag(R)).max()) or 1.0
     health = dict(full_min_nm_n=1e9 * float(d_full.min()), full_max_nm_n=1e9 * float(d_full.max()),
                   modal_min_nm_n=1e9 * float(d_modal.min()), modal_max_nm_n=1e9 * float(d_modal.max()),
-                  residual_min_eigenvalue_m_n=float(ev.min()), residual_max_eigenvalue_m_n=float(ev.max()))
+                  total_min_nm_n=1e9 * float(d_total.min()), total_max_nm_n=1e9 * float(d_total.max()),
+                  residual_min_eigenvalue_m_n=float(ev.min()), residual_max_eigenvalue_m_n=float(ev.max()),
+                  residual_clipped_fraction=float(np.abs(np.diag(removed)).max() / scale))
     return R, health
-
-
-def full_rail_flexibility(ground_statics: dict, track, track_config, progress=None) -> tuple[np.ndarray, dict]:
-    """Static flexibility of the track's vertical rail DOFs on the full ground, m/N.
-
-    Parameters
-    ----------
-    ground_statics : dict
-        :func:`ground_static_flexibility`'s result.
-    track : ModalSet
-        The track's DOF fields (its modes are not used): groups "rail" and "interface".
-    track_config : dict or TrackSpec
-        The track that ``track`` was computed for (re-assembled here).
-
-    Returns
-    -------
-    F : (n_rail, n_rail) float, m/N, in the track's "rail" group order
-    health : dict
-    """
-    from railvib.modalset import ModalSet
-    from railvib.system import track_ground_constraints
-    from railvib.track.modes import track_static_flexibility
-
-    say = progress or (lambda s: None)
-    t0 = time.perf_counter()
-    coords = np.asarray(ground_statics["coords"], float)
-    comp = np.asarray(ground_statics["component"])
-    surface = ModalSet(freq_hz=np.zeros(0), shapes=np.zeros((coords.shape[0], 0)), coords=coords,
-                       component=comp, groups={"track_interface": np.arange(coords.shape[0])})
-    Cg, Ct = track_ground_constraints(surface, track, constraint_spacing_m=None)
-    sel = Cg.indices
-    G_cc = np.asarray(ground_statics["flexibility_m_n"], float)[np.ix_(sel, sel)]
-    say(f"track on the full ground: {sel.size} ties (every ground surface DOF under the track)")
-    F_rr, F_rc, F_cc = track_static_flexibility(track_config, Ct)
-    F = couple_flexibilities(F_rr, F_rc, F_cc, G_cc)
-    return F, dict(n_ties=int(sel.size), seconds=round(time.perf_counter() - t0, 3))
 
 
 def ground_blocks(params: list[dict]) -> list[dict]:

@@ -145,3 +145,25 @@ def test_static_correction_restores_the_full_rail_flexibility():
     assert h["rail_static_residual_min_eigenvalue_m_n"] > -1e-9 * h["rail_static_residual_max_eigenvalue_m_n"]
     with pytest.raises(ValueError, match="do not match"):
         statics.with_static_correction(irf, F_full[:-1, :-1], y[:-1])
+
+
+def test_a_residual_with_negative_eigenvalues_is_made_positive_semidefinite():
+    """Where the cut modes carry more flexibility than the full model (a soft track tied
+    at a lattice), the residual's negative part is removed and reported."""
+    ms, K = _small_modes()
+    F_full = np.linalg.inv(K)
+    phi = ms.shapes[:, :10]
+    F_modal = 1.5 * (phi / (2 * np.pi * ms.freq_hz[:10]) ** 2) @ phi.T   # modes too soft by half
+    y = np.linspace(0.0, 29.0, 30)
+    R, health = statics.static_correction(F_full, F_modal, y)
+    assert health["residual_min_eigenvalue_m_n"] < 0.0
+    assert health["residual_clipped_fraction"] > 0.0
+    assert np.linalg.eigvalsh(R).min() > -1e-12 * np.abs(R).max()
+    # the clipped part is the nearest PSD matrix: it differs from F_full - F_modal only
+    # in the negative eigen-directions
+    ev, vec = np.linalg.eigh(F_full - F_modal)
+    np.testing.assert_allclose(R @ vec[:, ev > 0], (F_full - F_modal) @ vec[:, ev > 0], atol=1e-9 * np.abs(R).max())
+    # a PSD residual is left as it is
+    R2, h2 = statics.static_correction(F_full, 0.5 * F_modal, y)
+    assert h2["residual_clipped_fraction"] < 1e-9
+    np.testing.assert_allclose(R2, F_full - 0.5 * F_modal, atol=1e-12 * np.abs(R2).max())

@@ -19,10 +19,12 @@ if "statics" in sm.input.keys():
     full = statics.load_rail_statics(sm.input.statics)
     irf = statics.with_static_correction(modal_irf(coupled), full["flexibility_m_n"], full["rail_y_m"])
     h = irf.attrs["health"]
-    log.info("rail static point flexibility 2 m inside the ends: full %.2f-%.2f nm/N, the modes carry %.2f-%.2f; "
-             "residual eigenvalues %.3g to %.3g m/N", h["rail_static_full_min_nm_n"], h["rail_static_full_max_nm_n"],
-             h["rail_static_modal_min_nm_n"], h["rail_static_modal_max_nm_n"],
-             h["rail_static_residual_min_eigenvalue_m_n"], h["rail_static_residual_max_eigenvalue_m_n"])
+    log.info("rail static point flexibility 2 m inside the ends: full %.2f-%.2f nm/N, the modes carry %.2f-%.2f, "
+             "the wheels see %.2f-%.2f; residual eigenvalues %.3g to %.3g m/N (negative part removed: %.3g of R)",
+             h["rail_static_full_min_nm_n"], h["rail_static_full_max_nm_n"], h["rail_static_modal_min_nm_n"],
+             h["rail_static_modal_max_nm_n"], h["rail_static_total_min_nm_n"], h["rail_static_total_max_nm_n"],
+             h["rail_static_residual_min_eigenvalue_m_n"], h["rail_static_residual_max_eigenvalue_m_n"],
+             h["rail_static_residual_clipped_fraction"])
 else:
     residual = load_arrays(sm.input.rail, "RailFlexibility", ("residual_m_n",))["residual_m_n"]
     irf = modal_irf(coupled, rail_residual=residual)
