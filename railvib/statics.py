@@ -295,6 +295,42 @@ def static_correction(F_full, F_modal, rail_y_m) -> tuple[np.ndarray, dict]:
     return R, health
 
 
+def full_rail_flexibility(ground_statics: dict, track, track_config, progress=None) -> tuple[np.ndarray, dict]:
+    """Static flexibility of the track's vertical rail DOFs on the full ground, m/N.
+
+    Parameters
+    ----------
+    ground_statics : dict
+        :func:`ground_static_flexibility`'s result.
+    track : ModalSet
+        The track's DOF fields (its modes are not used): groups "rail" and "interface".
+    track_config : dict or TrackSpec
+        The track that ``track`` was computed for (re-assembled here).
+
+    Returns
+    -------
+    F : (n_rail, n_rail) float, m/N, in the track's "rail" group order
+    health : dict
+    """
+    from railvib.modalset import ModalSet
+    from railvib.system import track_ground_constraints
+    from railvib.track.modes import track_static_flexibility
+
+    say = progress or (lambda s: None)
+    t0 = time.perf_counter()
+    coords = np.asarray(ground_statics["coords"], float)
+    comp = np.asarray(ground_statics["component"])
+    surface = ModalSet(freq_hz=np.zeros(0), shapes=np.zeros((coords.shape[0], 0)), coords=coords,
+                       component=comp, groups={"track_interface": np.arange(coords.shape[0])})
+    Cg, Ct = track_ground_constraints(surface, track, constraint_spacing_m=None)
+    sel = Cg.indices
+    G_cc = np.asarray(ground_statics["flexibility_m_n"], float)[np.ix_(sel, sel)]
+    say(f"track on the full ground: {sel.size} ties (every ground surface DOF under the track)")
+    F_rr, F_rc, F_cc = track_static_flexibility(track_config, Ct)
+    F = couple_flexibilities(F_rr, F_rc, F_cc, G_cc)
+    return F, dict(n_ties=int(sel.size), seconds=round(time.perf_counter() - t0, 3))
+
+
 def ground_blocks(params: list[dict]) -> list[dict]:
     """The blocks of :func:`ground_static_flexibility` from their plain description
     (:meth:`railvib.plan.Plan.ground_statics_blocks`): ``size_m``, ``spacing_m``,
