@@ -41,6 +41,8 @@ This module is imported while Snakemake parses the workflow: standard library,
 
 from __future__ import annotations
 
+from pathlib import PurePosixPath
+
 import hashlib
 import json
 import math
@@ -387,6 +389,10 @@ class Plan:
     def system_entry(self, key: str) -> dict:
         """The :attr:`systems` entry of track-ground system ``key``; PlanError naming the known keys."""
         return self._entry(self.systems, "track-ground system", key)
+
+    def system_track(self, key: str) -> str:
+        """The key of the track that track-ground system ``key`` is built on."""
+        return PurePosixPath(self.system_entry(key)["track"]).parent.name
 
     def run_entry(self, key: str) -> dict:
         """The :attr:`runs` entry of train run ``key``; PlanError naming the known keys."""

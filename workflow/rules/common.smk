@@ -187,12 +187,15 @@ def irf_inputs(wc):
     return out
 
 
+def system_track(key):
+    return PLAN.system_track(key)
+
+
 def rail_statics_inputs(wc):
     s = system_entry(wc.system)
     if s["ground_statics"] is None:
         raise ValueError(f"system {wc.system}: its ground is not held SBP joined at every point; no rail statics")
-    track_key = s["track"].split("/")[2]
-    return dict(ground=s["ground_statics"], track=f"results/track/{track_key}/modes.h5")
+    return dict(ground=s["ground_statics"], track=f"results/track/{system_track(wc.system)}/modes.h5")
 
 
 def ground_spacing(wc):

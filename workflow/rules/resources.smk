@@ -75,7 +75,7 @@ def stage_request(stage, wc):
     if stage == "ground_statics":
         return rvres.ground_statics(ground_statics_blocks(wc))
     if stage == "rail_statics":
-        t = _track_sizes(system_entry(wc.system)["track"].split("/")[2])
+        t = _track_sizes(system_track(wc.system))
         return rvres.rail_statics(t["dofs"], t["embankment"])
     if stage in ("track_modes", "rail_flexibility", "damp_track"):
         t = _track_sizes(wc.track)

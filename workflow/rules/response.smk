@@ -42,7 +42,7 @@ rule rail_statics:
     params:
         section=section_rail_statics,
         expect=expected_inputs,
-        inputs=lambda wc: track_entry(system_entry(wc.system)["track"].split("/")[2])["inputs"],
+        inputs=lambda wc: track_entry(system_track(wc.system))["inputs"],
         code=STAGE_CODE["rail_statics"],
     resources:
         **stage_resources("rail_statics"),
