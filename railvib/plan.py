@@ -41,11 +41,10 @@ This module is imported while Snakemake parses the workflow: standard library,
 
 from __future__ import annotations
 
-from pathlib import PurePosixPath
-
 import hashlib
 import json
 import math
+from pathlib import PurePosixPath
 from typing import Mapping
 
 from railvib import config as rvconfig

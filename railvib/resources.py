@@ -53,8 +53,8 @@ GB = 1e9
 
 #: Rules whose jobs use more than one thread (classes in worker processes, BLAS): they
 #: get ``threads: solver.threads`` (else the cores given); the others one thread.
-MULTI_THREADED = frozenset({"layer_eigen", "couple_ground", "fix_ground", "boundary_damp_ground", "track_modes",
-                            "couple_track"})
+MULTI_THREADED = frozenset({"layer_eigen", "couple_ground", "fix_ground", "boundary_damp_ground", "ground_statics",
+                            "track_modes", "couple_track"})
 
 
 @dataclass(frozen=True)

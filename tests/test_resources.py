@@ -137,7 +137,8 @@ def test_request_margins_floors_and_refusals():
 
 
 HEAVY = ("layer_eigen", "scale_layer", "couple_ground", "fix_ground", "scale_ground", "damp_ground",
-         "boundary_damp_ground", "track_modes", "damp_track", "rail_flexibility", "couple_track", "irf", "response")
+         "boundary_damp_ground", "ground_statics", "track_modes", "damp_track", "rail_flexibility", "rail_statics",
+         "couple_track", "irf", "response")
 
 
 def test_every_heavy_rule_declares_its_resources():

@@ -90,7 +90,7 @@ def test_the_wheels_see_a_uniform_static_support():
     from railvib import statics
     from railvib.system import ModalIRF
 
-    files = [f for f in sorted(glob.glob(str(REPO / "results" / "system" / "*" / "irf.h5")))]
+    files = sorted(glob.glob(str(REPO / "results" / "system" / "*" / "irf.h5")))
     checked = 0
     for f in files:
         irf = ModalIRF.load(f)
