@@ -326,6 +326,13 @@ def _check_nz(cfg: Mapping, problems: list[str]) -> None:
             "ground_mesh.ground_constraint_points = all needs ground_mesh.fd_scheme = sbp4: the W-AFDA "
             "layers carry the tangential face displacements only as extrapolated values"
         )
+    ties = cfg["ground_mesh"].get("track_ground_ties", "lattice")
+    if ties == "all" and (cfg["ground_mesh"].get("ground_constraint_points", "lattice") != "all" or scheme != "sbp4"):
+        problems.append(
+            f"ground_mesh.track_ground_ties = all needs ground_mesh.ground_constraint_points = all and "
+            f"fd_scheme = sbp4 (got {cfg['ground_mesh'].get('ground_constraint_points', 'lattice')!r}, {scheme!r}): "
+            "the residual ties need the full ground's static flexibility (rule ground_statics); allowed: lattice"
+        )
 
 
 def _check_geometry(cfg: Mapping, resolved: list[tuple[str, dict]], problems: list[str]) -> None:

@@ -362,6 +362,8 @@ class Plan:
                           ground_statics=self.ground_statics_file(self.ground_of(study, case)),
                           f_max_hz=float(gm["f_max_hz"]["track_ground_coupling"]),
                           constraint_spacing_m=gm.get("constraint_spacing_m"))
+            if gm.get("track_ground_ties", "lattice") != "lattice":   # (lattice systems keep their keys)
+                system.update(track_ground_ties=gm["track_ground_ties"], constraint_spacing_m=None)
             skey = stage_key("s", system)
             systems.setdefault(skey, system)
             run = train_run(self.cfg, skey, cc)

@@ -295,8 +295,11 @@ def static_correction(F_full, F_modal, rail_y_m) -> tuple[np.ndarray, dict]:
     return R, health
 
 
-def full_rail_flexibility(ground_statics: dict, track, track_config, progress=None) -> tuple[np.ndarray, dict]:
-    """Static flexibility of the track's vertical rail DOFs on the full ground, m/N.
+def tie_flexibilities(ground_statics: dict, track, track_config, progress=None) -> dict:
+    """The static flexibility blocks of the track and the full ground at their ties.
+
+    The ties are every ground surface DOF under the track (``C_g u_g = C_t u_t``,
+    :func:`railvib.system.track_ground_constraints` with no thinning).
 
     Parameters
     ----------
@@ -309,15 +312,16 @@ def full_rail_flexibility(ground_statics: dict, track, track_config, progress=No
 
     Returns
     -------
-    F : (n_rail, n_rail) float, m/N, in the track's "rail" group order
-    health : dict
+    dict with, in m/N: ``F_rr`` (n_rail, n_rail; the track's "rail" group order),
+    ``F_rc`` (n_rail, n_ties), ``F_cc`` (n_ties, n_ties; ``C_t K_t^-1 C_t^T``), ``G_cc``
+    (n_ties, n_ties; the full ground's), and ``tie_coords`` (n_ties, 3), m, and
+    ``tie_component`` (n_ties,): the tied ground DOFs, in the ties' order.
     """
     from railvib.modalset import ModalSet
     from railvib.system import track_ground_constraints
     from railvib.track.modes import track_static_flexibility
 
     say = progress or (lambda s: None)
-    t0 = time.perf_counter()
     coords = np.asarray(ground_statics["coords"], float)
     comp = np.asarray(ground_statics["component"])
     surface = ModalSet(freq_hz=np.zeros(0), shapes=np.zeros((coords.shape[0], 0)), coords=coords,
@@ -327,8 +331,27 @@ def full_rail_flexibility(ground_statics: dict, track, track_config, progress=No
     G_cc = np.asarray(ground_statics["flexibility_m_n"], float)[np.ix_(sel, sel)]
     say(f"track on the full ground: {sel.size} ties (every ground surface DOF under the track)")
     F_rr, F_rc, F_cc = track_static_flexibility(track_config, Ct)
-    F = couple_flexibilities(F_rr, F_rc, F_cc, G_cc)
-    return F, dict(n_ties=int(sel.size), seconds=round(time.perf_counter() - t0, 3))
+    return dict(F_rr=F_rr, F_rc=F_rc, F_cc=F_cc, G_cc=G_cc, tie_coords=coords[sel], tie_component=comp[sel])
+
+
+def full_rail_flexibility(ground_statics: dict, track, track_config, progress=None, *,
+                          return_blocks: bool = False):
+    """Static flexibility of the track's vertical rail DOFs on the full ground, m/N.
+
+    Parameters as :func:`tie_flexibilities`.
+
+    Returns
+    -------
+    F : (n_rail, n_rail) float, m/N, in the track's "rail" group order
+    health : dict
+    blocks : dict, only with ``return_blocks``
+        :func:`tie_flexibilities`' blocks (the residual-flexibility coupling's input).
+    """
+    t0 = time.perf_counter()
+    blocks = tie_flexibilities(ground_statics, track, track_config, progress)
+    F = couple_flexibilities(blocks["F_rr"], blocks["F_rc"], blocks["F_cc"], blocks["G_cc"])
+    health = dict(n_ties=int(blocks["G_cc"].shape[0]), seconds=round(time.perf_counter() - t0, 3))
+    return (F, health, blocks) if return_blocks else (F, health)
 
 
 def ground_blocks(params: list[dict]) -> list[dict]:
@@ -368,23 +391,30 @@ def load_ground_statics(path) -> dict:
     return h5io.load_arrays(path, GROUND_KIND, ("flexibility_m_n", "coords", "component"))
 
 
+TIE_BLOCKS = ("F_rr", "F_rc", "F_cc", "G_cc", "tie_coords", "tie_component")
+
+
 def save_rail_statics(path, flexibility_m_n: np.ndarray, rail_y_m: np.ndarray, health: dict,
-                      provenance: dict) -> None:
-    """Write the full rail flexibility (track "rail" group order) as a stage file (atomic)."""
+                      provenance: dict, blocks: dict) -> None:
+    """Write the full rail flexibility (track "rail" group order) and the tie blocks of
+    :func:`tie_flexibilities` as a stage file (atomic)."""
     from railvib import h5io
 
+    units = {"flexibility_m_n": "m/N", "rail_y_m": "m", "tie_coords": "m"}
+    units.update({k: "m/N" for k in TIE_BLOCKS[:4]})
     with h5io.atomic_h5(path) as h5:
-        h5io.write_header(h5, RAIL_KIND, provenance=provenance, health=health,
-                          units={"flexibility_m_n": "m/N", "rail_y_m": "m"})
+        h5io.write_header(h5, RAIL_KIND, provenance=provenance, health=health, units=units)
         h5.create_dataset("flexibility_m_n", data=flexibility_m_n)
         h5.create_dataset("rail_y_m", data=rail_y_m)
+        for k in TIE_BLOCKS:
+            h5.create_dataset(k, data=blocks[k])
 
 
 def load_rail_statics(path) -> dict:
     """Read a :func:`save_rail_statics` file (checked as every stage file)."""
     from railvib import h5io
 
-    return h5io.load_arrays(path, RAIL_KIND, ("flexibility_m_n", "rail_y_m"))
+    return h5io.load_arrays(path, RAIL_KIND, ("flexibility_m_n", "rail_y_m") + TIE_BLOCKS)
 
 
 def with_static_correction(irf, flexibility_m_n, rail_y_m):

@@ -4,9 +4,12 @@ The damped ground (with its absorbing dampers) and the damped track (with its ra
 dampers) are coupled by :func:`railvib.modal.couple_damped` at the track's bottom
 surface: each selected ground surface DOF (component c at (x, y), z = 0) equals the
 track's bottom displacement of the same component interpolated bilinearly at (x, y)
-on the track's (structured) bottom node grid. As in Sec. 3.10 the constraints are
-taken at a reduced point set (:func:`railvib.lattice.thin_points`, spacing
-``constraint_spacing_m``), fewer than the modes of either side.
+on the track's (structured) bottom node grid. Either, as in Sec. 3.10, rigidly at a
+reduced point set (:func:`railvib.lattice.thin_points`, spacing
+``constraint_spacing_m``), fewer than the modes of either side; or at every ground
+surface DOF under the track through both sides' residual flexibility
+(:func:`railvib.flexcouple.couple_damped_flexible`; config
+``ground_mesh.track_ground_ties: all``).
 
 Coordinates: x lateral from the track centre line (symmetry plane x = 0), y along the
 track, z DOWNWARDS from the ground surface, in m; displacements positive along the axes.
@@ -21,7 +24,8 @@ import scipy.sparse as sp
 
 from railvib.lattice import thin_points
 
-__all__ = ["track_ground_constraints", "couple_track_ground", "ModalIRF", "modal_irf"]
+__all__ = ["track_ground_constraints", "couple_track_ground", "residual_tie_flexibilities", "ModalIRF",
+           "modal_irf"]
 
 
 def _grid_index(coords: np.ndarray, comp: np.ndarray, tol: float = 1e-6):
@@ -99,22 +103,116 @@ def track_ground_constraints(ground, track, *, constraint_spacing_m: float | Non
 
 
 def couple_track_ground(ground, track, *, f_max_hz: float, constraint_spacing_m: float | None,
-                        progress=None):
+                        progress=None, tie_statics: dict | None = None):
     """The damped track on the damped ground (Sec. 5.4, Figure 5-13): a DampedModalSet on
-    the ground DOFs followed by the track DOFs (groups ``ground:*`` and ``track:*``)."""
+    the ground DOFs followed by the track DOFs (groups ``ground:*`` and ``track:*``).
+
+    Without ``tie_statics``: rigid ties (:func:`railvib.modal.couple_damped`) at the
+    ``constraint_spacing_m`` lattice (Sec. 3.10). With ``tie_statics``
+    (:func:`railvib.statics.tie_flexibilities`' blocks: the full track's and the full
+    ground's static flexibility at every ground surface DOF under the track, and the
+    track's from the rail to those ties): every one of those DOFs is tied, each side
+    moving by the residual flexibility its modes leave there
+    (:func:`residual_tie_flexibilities`, :func:`railvib.flexcouple.couple_damped_flexible`);
+    ``constraint_spacing_m`` is then not used.
+    """
     from railvib import modal
+    from railvib.flexcouple import couple_damped_flexible
 
     say = progress or (lambda s: None)
-    Cg, Ct = track_ground_constraints(ground, track, constraint_spacing_m=constraint_spacing_m)
-    say(f"track-ground coupling: {ground.n_modes} ground + {track.n_modes} track damped modes, "
-        f"{Cg.shape[0]} interface constraints (x {int(np.count_nonzero(ground.component[Cg.indices] == 0))}, "
-        f"y {int(np.count_nonzero(ground.component[Cg.indices] == 1))}, "
-        f"z {int(np.count_nonzero(ground.component[Cg.indices] == 2))}), keeping |lambda| <= 2 pi {f_max_hz} Hz")
-    out = modal.couple_damped(ground, track, Cg, Ct, f_max_hz, names=("ground", "track"))
+    spacing = None if tie_statics is not None else constraint_spacing_m
+    Cg, Ct = track_ground_constraints(ground, track, constraint_spacing_m=spacing)
+    comp = ground.component[Cg.indices]
+    counts = ", ".join(f"{c} {int(np.count_nonzero(comp == i))}" for i, c in enumerate("xyz"))
+    if tie_statics is None:
+        say(f"track-ground coupling: {ground.n_modes} ground + {track.n_modes} track damped modes, "
+            f"{Cg.shape[0]} interface constraints ({counts}), keeping |lambda| <= 2 pi {f_max_hz} Hz")
+        out = modal.couple_damped(ground, track, Cg, Ct, f_max_hz, names=("ground", "track"))
+        h = out.attrs["health"]
+        say(f"  -> {out.n_modes} modes ({h.get('n_real_eigenvalues', 0)} real), constraint rank "
+            f"{h.get('constraint_rank')} of {2 * Cg.shape[0]} rows, "
+            f"orthogonality error {h.get('orthogonality_error'):.2e}")
+        return out
+    H, cross, rh = residual_tie_flexibilities(ground, track, Cg, Ct, tie_statics)
+    say(f"track-ground coupling: {ground.n_modes} ground + {track.n_modes} track damped modes tied at every "
+        f"ground surface DOF under the track ({Cg.shape[0]}: {counts}) through their residual flexibility; "
+        f"residual eigenvalues ground {rh['ground_residual_min_eigenvalue_m_n']:.3g} to "
+        f"{rh['ground_residual_max_eigenvalue_m_n']:.3g} m/N, track {rh['track_residual_min_eigenvalue_m_n']:.3g} "
+        f"to {rh['track_residual_max_eigenvalue_m_n']:.3g} m/N (negative parts removed: "
+        f"{rh['ground_residual_clipped_fraction']:.3g}, {rh['track_residual_clipped_fraction']:.3g}); "
+        f"keeping |lambda| <= 2 pi {f_max_hz} Hz")
+    out = couple_damped_flexible(ground, track, Cg, Ct, H, f_max_hz, names=("ground", "track"),
+                                 b_cross=(track.group("rail"), cross))
+    out.attrs["health"].update(rh)
     h = out.attrs["health"]
-    say(f"  -> {out.n_modes} modes ({h.get('n_real_eigenvalues', 0)} real), constraint rank "
-        f"{h.get('constraint_rank')} of {2 * Cg.shape[0]} rows, orthogonality error {h.get('orthogonality_error'):.2e}")
+    say(f"  -> {out.n_modes} modes ({h.get('n_real_eigenvalues', 0)} real), {h['n_unstable_dropped']} unstable "
+        f"dropped, orthogonality error {h.get('orthogonality_error', float('nan')):.2e}")
     return out
+
+
+def _psd(A: np.ndarray) -> tuple[np.ndarray, float, float, float]:
+    """Nearest positive semi-definite matrix of symmetric ``A``, its smallest and largest
+    eigenvalue before, and the largest removed diagonal entry over the largest kept."""
+    A = 0.5 * (A + A.T)
+    w, V = np.linalg.eigh(A)
+    kept = (V * np.clip(w, 0.0, None)) @ V.T
+    removed = np.diag(kept - A).max(initial=0.0)
+    return kept, float(w[0]), float(w[-1]), float(removed / max(np.diag(kept).max(initial=0.0), 1e-300))
+
+
+def residual_tie_flexibilities(ground, track, Cg, Ct, tie_statics: dict):
+    """Residual flexibilities of the track-ground ties: what each side's damped modes
+    do not carry of its full static flexibility there.
+
+    ``H = psd(G_cc - Cg F_g Cg^T) + psd(F_cc - Ct F_t Ct^T)`` (m/N, n_ties square) and the
+    track's rail-to-tie cross residual ``F_rc - F_t[rail] Ct^T`` (m/N, n_rail x n_ties),
+    with ``F_x = 2 Re sum_r u_r w_r^T / (-lambda_r)`` each side's modal static
+    flexibility (:func:`railvib.statics.modal_static_flexibility`) and ``psd`` the
+    nearest positive semi-definite matrix (a cut modal series of a Ritz model leaves a
+    positive semi-definite residual; the ground's held SBP layers are joined in the
+    full model as in the modal one up to the layers' closures, so round-off-sized
+    negative parts are removed and reported). The blocks of ``tie_statics`` are in the
+    ties' order of :func:`railvib.statics.tie_flexibilities` and are matched to
+    ``Cg``'s rows by the tied DOFs' coordinates and components.
+
+    Returns
+    -------
+    H : (n_ties, n_ties), cross : (n_rail, n_ties), health : dict
+    """
+    from railvib.statics import modal_static_flexibility
+
+    for name, d in (("ground", ground), ("track", track)):
+        if getattr(d, "n_jordan", 0):
+            raise ValueError(f"the {name} has {d.n_jordan} Jordan (rigid or critically damped) modes; "
+                             "a residual flexibility needs a fixed set")
+    gi = Cg.indices
+    key = lambda c, k: (round(float(c[0]), 6), round(float(c[1]), 6), round(float(c[2]), 6), int(k))  # noqa: E731
+    where = {key(c, k): i for i, (c, k) in enumerate(zip(np.asarray(tie_statics["tie_coords"]),
+                                                         np.asarray(tie_statics["tie_component"])))}
+    try:
+        perm = np.array([where[key(ground.coords[i], ground.component[i])] for i in gi])
+    except KeyError as err:
+        raise ValueError(f"the tie statics do not hold the ground DOF {err.args[0]} (x, y, z in m, component) "
+                         "that the track is tied to: they were computed for another ground or track") from None
+    if perm.size != len(where):
+        raise ValueError(f"the tie statics hold {len(where)} ties, the coupling {perm.size}")
+    G_cc = np.asarray(tie_statics["G_cc"], float)[np.ix_(perm, perm)]
+    F_cc = np.asarray(tie_statics["F_cc"], float)[np.ix_(perm, perm)]
+    F_rc = np.asarray(tie_statics["F_rc"], float)[:, perm]
+    rail = track.group("rail")
+    if F_rc.shape[0] != rail.size:
+        raise ValueError(f"the tie statics hold {F_rc.shape[0]} rail DOFs, the track's rail group {rail.size}")
+    gU, gW = Cg @ ground.shapes, Cg @ ground.left
+    tU, tW = Ct @ track.shapes, Ct @ track.left
+    Hg, g_min, g_max, g_clip = _psd(G_cc - modal_static_flexibility(ground.eigenvalues, gU, gW))
+    Ht, t_min, t_max, t_clip = _psd(F_cc - modal_static_flexibility(track.eigenvalues, tU, tW))
+    cross = F_rc - modal_static_flexibility(track.eigenvalues, track.shapes[rail], tW)
+    health = dict(n_ties=int(gi.size), ground_residual_min_eigenvalue_m_n=g_min,
+                  ground_residual_max_eigenvalue_m_n=g_max, ground_residual_clipped_fraction=g_clip,
+                  track_residual_min_eigenvalue_m_n=t_min, track_residual_max_eigenvalue_m_n=t_max,
+                  track_residual_clipped_fraction=t_clip,
+                  ground_modal_share_of_tie_flexibility=float(1.0 - np.trace(Hg) / np.trace(G_cc)))
+    return Hg + Ht, cross, health
 
 
 # --------------------------------------------------------------------------- IRFs in modal form

@@ -221,6 +221,11 @@ BAD = [
      r"min_points_per_wavelength = 5\.0"),
     ("nz_cells < 5", _set(("ground_mesh", "nz_cells_per_layer"), 4),
      r"ground_mesh\.nz_cells_per_layer = 4.*>= 5"),
+    ("ties at every point on a lattice ground", lambda c: (set_key(c, ("ground_mesh", "track_ground_ties"), "all"),
+                                                           set_key(c, ("ground_mesh", "ground_constraint_points"),
+                                                                   "lattice")),
+     r"ground_mesh\.track_ground_ties = all needs ground_mesh\.ground_constraint_points = all.*'lattice'.*"
+     r"allowed: lattice"),
     ("mesh_study nz_cells < 5", _set(("mesh_study", "nz_cells"), 3),
      r"mesh_study\.nz_cells = 3"),
     ("unknown study", _add_study,

@@ -113,3 +113,32 @@ def test_no_ground_point_under_the_track_is_refused():
     far = ground.replace(groups={"track_interface": np.flatnonzero(ground.coords[:, 0] > 10.0)})
     with pytest.raises(ValueError, match="no ground DOF of group 'track_interface' lies under the track"):
         track_ground_constraints(far, track, constraint_spacing_m=None)
+
+
+def test_residual_ties_match_the_statics_to_the_tied_dofs_by_position():
+    """railvib.system.residual_tie_flexibilities takes the tie statics in any order (they
+    are matched by the tied DOFs' positions and components) and refuses statics of
+    another ground."""
+    from railvib.system import residual_tie_flexibilities
+
+    track, ground = _track_and_ground()
+    track = track.replace(groups={**track.groups, "rail": track.group("interface")[2::3][:5]})
+    g, t = modal.damp(ground, beta_s=1e-3), modal.damp(track, beta_s=1e-3)
+    Cg, Ct = track_ground_constraints(g, t, constraint_spacing_m=None)
+    n = Cg.shape[0]
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((n, n))
+    stat = dict(G_cc=A @ A.T * 1e-9 + np.eye(n) * 1e-8, F_cc=np.eye(n) * 2e-8,
+                F_rc=rng.standard_normal((5, n)) * 1e-9, tie_coords=g.coords[Cg.indices],
+                tie_component=g.component[Cg.indices])
+    H, cross, health = residual_tie_flexibilities(g, t, Cg, Ct, stat)
+    p = rng.permutation(n)
+    shuffled = dict(G_cc=stat["G_cc"][np.ix_(p, p)], F_cc=stat["F_cc"][np.ix_(p, p)], F_rc=stat["F_rc"][:, p],
+                    tie_coords=stat["tie_coords"][p], tie_component=stat["tie_component"][p])
+    H2, cross2, _ = residual_tie_flexibilities(g, t, Cg, Ct, shuffled)
+    np.testing.assert_allclose(H2, H, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(cross2, cross, rtol=1e-12, atol=0)
+    assert health["n_ties"] == n
+    other = dict(stat, tie_coords=stat["tie_coords"] + np.array([0.25, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="do not hold the ground DOF"):
+        residual_tie_flexibilities(g, t, Cg, Ct, other)

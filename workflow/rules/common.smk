@@ -191,6 +191,15 @@ def system_track(key):
     return PLAN.system_track(key)
 
 
+def couple_track_inputs(wc):
+    """The damped ground and track, and, for ties at every point, the tie statics."""
+    s = system_entry(wc.system)
+    out = dict(ground=s["ground"], track=s["track"])
+    if s.get("track_ground_ties", "lattice") == "all":
+        out["statics"] = f"results/system/{wc.system}/rail_statics.h5"
+    return out
+
+
 def rail_statics_inputs(wc):
     s = system_entry(wc.system)
     if s["ground_statics"] is None:

@@ -5,10 +5,12 @@
 
 rule couple_track:
     """Sec. 5.4, Figure 5-13: the damped track coupled to the damped, absorbing ground
-    in modal state coordinates (displacement and velocity rows)."""
+    in modal state coordinates: rigid ties at the constraint lattice (displacement and
+    velocity rows), or, with ground_mesh.track_ground_ties = all, ties at every ground
+    surface DOF under the track through both sides' residual flexibility (from
+    rail_statics)."""
     input:
-        ground=lambda wc: system_entry(wc.system)["ground"],
-        track=lambda wc: system_entry(wc.system)["track"],
+        unpack(couple_track_inputs),
     output:
         "results/system/{system}/coupled.h5",
     log:
@@ -18,6 +20,7 @@ rule couple_track:
         expect=expected_inputs,
         f_max_hz=lambda wc: system_entry(wc.system)["f_max_hz"],
         constraint_spacing_m=lambda wc: system_entry(wc.system)["constraint_spacing_m"],
+        ties=lambda wc: system_entry(wc.system).get("track_ground_ties", "lattice"),
         code=STAGE_CODE["couple_track"],
     threads: stage_threads("couple_track")
     resources:

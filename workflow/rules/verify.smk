@@ -106,7 +106,10 @@ def section_rail_statics(wc):
 
 def section_couple_track(wc):
     s = system_entry(wc.system)
-    return dict(f_max_hz=s["f_max_hz"], constraint_spacing_m=s["constraint_spacing_m"])
+    out = dict(f_max_hz=s["f_max_hz"], constraint_spacing_m=s["constraint_spacing_m"])
+    if "track_ground_ties" in s:  # ties at every point through the residual flexibility
+        out["track_ground_ties"] = s["track_ground_ties"]
+    return out
 
 
 def section_irf(wc):

@@ -391,6 +391,7 @@ properties:
       constraint_spacing_m: {type: [number, "null"], exclusiveMinimum: 0, description: "spacing in m of the reduced set of constraint points for coupling and fixing (Sec. 3.10) and of the track-ground coupling; null = every face point"}
       fd_scheme: {enum: [sbp4, w-afda], default: w-afda, description: "finite-difference scheme of the layers: sbp4 (symmetric staggered SBP energy form, conservative and reciprocal) or w-afda (the thesis' scheme, Sec. 4.4)"}
       ground_constraint_points: {enum: [all, lattice], default: lattice, description: "where the layers are coupled and the ground fixed: all = every face point (the layered ground then equals the single block), lattice = the constraint_spacing_m lattice (Sec. 3.10)"}
+      track_ground_ties: {enum: [all, lattice], default: lattice, description: "where the track is tied to the ground: all = every ground surface DOF under the track, each side moving by the residual flexibility of its truncated modes (needs ground_constraint_points = all and fd_scheme = sbp4: the full ground statics); lattice = rigid ties at the constraint_spacing_m lattice (Sec. 3.10)"}
       min_points_per_wavelength:
         type: number
         exclusiveMinimum: 0
