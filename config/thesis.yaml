@@ -58,6 +58,7 @@ ground_mesh:
   # docs/fd_scheme.md, README "Limits".
   fd_scheme: w-afda
   ground_constraint_points: lattice
+  track_ground_ties: lattice       # the residual ties need the held SBP ground's statics (not at this size)
   f_max_hz:                       # mode cut-offs of the chain (= frequency_limits_hz)
     layer_1: 100.0                # Sec. 5.7
     other_layers: 110.0           # Sec. 5.7

@@ -105,3 +105,38 @@ def test_the_wheels_see_a_uniform_static_support():
         checked += 1
     if not checked:
         pytest.skip("no IRF with the full static correction in results/")
+
+
+def test_the_track_is_tied_to_the_ground_at_every_point_through_a_positive_residual():
+    """With ground_mesh.track_ground_ties = all the coupling ties every ground surface DOF
+    under the track (216 on the default reference system) through both sides' residual
+    flexibility: the residuals are positive semi-definite up to round-off (nothing of
+    substance clipped), no coupled mode is unstable, and the modes carry a positive part
+    of the rail's static support, less than the whole (measured on the reference system:
+    6.47-7.22 of 14.82-15.62 nm/N; on the 30 systems of the study run 1.07-35.14 nm/N of
+    the modal part, the whole varying along the model by 16.3 % at most)."""
+    import json
+
+    import h5py
+
+    from railvib import statics
+    from railvib.system import ModalIRF
+
+    checked = 0
+    for f in sorted(glob.glob(str(REPO / "results" / "system" / "*" / "coupled.h5"))):
+        with h5py.File(f, "r") as h5:
+            health = json.loads(h5.attrs["health"])
+        if "ground_residual_clipped_fraction" not in health:
+            continue
+        assert health["n_ties"] > 100, health["n_ties"]
+        assert health["n_unstable_dropped"] == 0
+        assert max(health["ground_residual_clipped_fraction"], health["track_residual_clipped_fraction"]) < 1e-6
+        irf = ModalIRF.load(Path(f).with_name("irf.h5"))
+        modal = np.diag(statics.modal_static_flexibility(irf.eigenvalues, irf.rail_u, irf.rail_w))
+        total = modal + np.diag(irf.rail_residual)
+        y = irf.rail_y_m
+        inner = (y > 2.0) & (y < y[-1] - 2.0)
+        assert modal[inner].min() > 0 and np.all(modal[inner] < total[inner]), f
+        checked += 1
+    if not checked:
+        pytest.skip("no system tied at every point in results/")

@@ -6,6 +6,7 @@ ground_mesh:
   nz_cells_per_layer: 5
   fd_scheme: w-afda               # 6 cells along y: too few for the sbp4 closures (8); the workflow tests test the mechanics
   ground_constraint_points: lattice
+  track_ground_ties: lattice
   constraint_spacing_m: 2.0
   min_points_per_wavelength: 2.0
   f_max_hz:
