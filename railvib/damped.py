@@ -101,30 +101,44 @@ def couple_damped(a: DampedModalSet, b: DampedModalSet, Ca, Cb, f_max: float, *,
     # A Petrov-Galerkin projection of a passive non-symmetric system need not stay
     # passive: eigenvalues with Re > 0 are spurious (measured: 2 of 45 on a tiny
     # non-symmetric ground). They are dropped and counted; symmetric sets never have any.
+    lam, U_new, W_new = drop_unstable(lam, U_new, W_new, health)
+    health["state_size"] = int(E2.shape[0])
+    health["constraint_residual_rel"] = (float(np.abs(matmul(Ca, U_new[:a.ndof]) - matmul(Cb, U_new[a.ndof:])).max()
+                                               / max(np.abs(U_new).max(), 1e-300)) if lam.size else 0.0)
+    provenance = {"operation": "couple_damped", "f_max_hz": f_max, "names": list(names),
+                  "n_constraints": int(Ca.shape[0]), "rank_rtol": rank_rtol,
+                  "constraint_fingerprint": fingerprint(Ca, Cb)}
+    return paired_set(a, b, lam, U_new, W_new, names, provenance, health)
+
+
+def drop_unstable(lam: np.ndarray, U: np.ndarray, W, health: dict):
+    """Drop eigenvalues with a positive real part (spurious: a projection of a passive
+    system need not stay passive) with their shapes; count them in ``health``
+    (``n_unstable_dropped``, ``max_unstable_real_1_s``, ``modes_kept``,
+    ``n_real_eigenvalues``). Returns ``lam, U, W``."""
     unstable = lam.real > 1e-9 * max(float(np.abs(lam).max(initial=0.0)), 1.0)
     health["n_unstable_dropped"] = int(unstable.sum())
     health["max_unstable_real_1_s"] = float(lam.real[unstable].max()) if unstable.any() else 0.0
     if unstable.any():
-        lam, U_new = lam[~unstable], U_new[:, ~unstable]
-        W_new = None if W_new is None else W_new[:, ~unstable]
-    health["state_size"] = int(E2.shape[0])
+        lam, U = lam[~unstable], U[:, ~unstable]
+        W = None if W is None else W[:, ~unstable]
     health["modes_kept"] = int(lam.size)
     health["n_real_eigenvalues"] = int(np.count_nonzero(lam.imag == 0))
-    health["constraint_residual_rel"] = (float(np.abs(matmul(Ca, U_new[:a.ndof]) - matmul(Cb, U_new[a.ndof:])).max()
-                                               / max(np.abs(U_new).max(), 1e-300)) if lam.size else 0.0)
+    return lam, U, W
+
+
+def paired_set(a: DampedModalSet, b: DampedModalSet, lam, U, W, names, provenance: dict,
+               health: dict) -> DampedModalSet:
+    """The DampedModalSet of two coupled sets: DOFs of ``a`` then ``b``, groups prefixed
+    with ``names``, no Jordan modes; ``provenance`` gets the inputs' provenance."""
     groups = {f"{names[0]}:{k}": v for k, v in a.groups.items()}
     groups.update({f"{names[1]}:{k}": v + a.ndof for k, v in b.groups.items()})
     mass = (np.concatenate([a.mass_kg, b.mass_kg]) if a.mass_kg is not None and b.mass_kg is not None else None)
-    attrs = {"provenance": {"operation": "couple_damped", "f_max_hz": f_max, "names": list(names),
-                            "n_constraints": int(Ca.shape[0]), "rank_rtol": rank_rtol,
-                            "constraint_fingerprint": fingerprint(Ca, Cb),
-                            "inputs": [a.provenance, b.provenance]},
-             "health": health}
+    attrs = {"provenance": {**provenance, "inputs": [a.provenance, b.provenance]}, "health": health}
     nd = a.ndof + b.ndof
-    return DampedModalSet(eigenvalues=lam, shapes=U_new, left_shapes=W_new,
-                          coords=np.vstack([a.coords, b.coords]),
+    return DampedModalSet(eigenvalues=lam, shapes=U, left_shapes=W, coords=np.vstack([a.coords, b.coords]),
                           component=np.concatenate([a.component, b.component]),
-                          jordan_shapes=np.zeros((nd, 0)), jordan_left_shapes=None if sym else np.zeros((nd, 0)),
+                          jordan_shapes=np.zeros((nd, 0)), jordan_left_shapes=None if W is None else np.zeros((nd, 0)),
                           jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from railvib.constraint import RANK_RTOL, fingerprint, matmul, pair_inputs
+from railvib.damped import drop_unstable, paired_set
 from railvib.modalset import DampedModalSet
 from railvib.pencil import real_pencil_modes, real_state_basis
 
@@ -116,25 +117,8 @@ def couple_damped_flexible(a: DampedModalSet, b: DampedModalSet, Ca, Cb, flexibi
               "interface_flexibility_min_eigenvalue_m_n": float(h_eig[0]),
               "interface_flexibility_max_eigenvalue_m_n": float(h_eig[-1])}
     health.update(h_pencil)
-    unstable = lam.real > 1e-9 * max(float(np.abs(lam).max(initial=0.0)), 1.0)
-    health["n_unstable_dropped"] = int(unstable.sum())
-    health["max_unstable_real_1_s"] = float(lam.real[unstable].max()) if unstable.any() else 0.0
-    if unstable.any():
-        lam, U_new = lam[~unstable], U_new[:, ~unstable]
-        W_new = None if W_new is None else W_new[:, ~unstable]
+    lam, U_new, W_new = drop_unstable(lam, U_new, W_new, health)
     health["state_size"] = int(E.shape[0])
-    health["modes_kept"] = int(lam.size)
-    health["n_real_eigenvalues"] = int(np.count_nonzero(lam.imag == 0))
-    groups = {f"{names[0]}:{k}": v for k, v in a.groups.items()}
-    groups.update({f"{names[1]}:{k}": v + a.ndof for k, v in b.groups.items()})
-    mass = (np.concatenate([a.mass_kg, b.mass_kg]) if a.mass_kg is not None and b.mass_kg is not None else None)
-    attrs = {"provenance": {"operation": "couple_damped_flexible", "f_max_hz": f_max, "names": list(names),
-                            "n_constraints": int(n_c), "constraint_fingerprint": fingerprint(Ca, Cb),
-                            "inputs": [a.provenance, b.provenance]},
-             "health": health}
-    nd = a.ndof + b.ndof
-    return DampedModalSet(eigenvalues=lam, shapes=U_new, left_shapes=W_new,
-                          coords=np.vstack([a.coords, b.coords]),
-                          component=np.concatenate([a.component, b.component]),
-                          jordan_shapes=np.zeros((nd, 0)), jordan_left_shapes=None if sym else np.zeros((nd, 0)),
-                          jordan_sigma=np.zeros(0), groups=groups, mass_kg=mass, attrs=attrs)
+    provenance = {"operation": "couple_damped_flexible", "f_max_hz": f_max, "names": list(names),
+                  "n_constraints": int(n_c), "constraint_fingerprint": fingerprint(Ca, Cb)}
+    return paired_set(a, b, lam, U_new, W_new, names, provenance, health)
