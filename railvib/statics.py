@@ -274,25 +274,35 @@ def static_correction(F_full, F_modal, rail_y_m) -> tuple[np.ndarray, dict]:
         largest diagonal entry of the removed part over the largest of ``R``.
     """
     F_full, F_modal = np.asarray(F_full, float), np.asarray(F_modal, float)
-    R = F_full - F_modal
-    R = 0.5 * (R + R.T)
-    ev, vec = np.linalg.eigh(R)
-    removed = (vec * np.minimum(ev, 0.0)) @ vec.T
-    if ev.min() < 0.0:
-        R = (vec * np.maximum(ev, 0.0)) @ vec.T
-        R = 0.5 * (R + R.T)
+    R, ev_min, ev_max, clipped = nearest_psd(F_full - F_modal)
     y = np.asarray(rail_y_m, float)
     inner = (y > y.min() + 2.0) & (y < y.max() - 2.0)
     if not inner.any():
         inner = np.ones(y.size, bool)
     d_full, d_modal, d_total = np.diag(F_full)[inner], np.diag(F_modal)[inner], np.diag(F_modal + R)[inner]
-    scale = float(np.abs(np.diag(R)).max()) or 1.0
     health = dict(full_min_nm_n=1e9 * float(d_full.min()), full_max_nm_n=1e9 * float(d_full.max()),
                   modal_min_nm_n=1e9 * float(d_modal.min()), modal_max_nm_n=1e9 * float(d_modal.max()),
                   total_min_nm_n=1e9 * float(d_total.min()), total_max_nm_n=1e9 * float(d_total.max()),
-                  residual_min_eigenvalue_m_n=float(ev.min()), residual_max_eigenvalue_m_n=float(ev.max()),
-                  residual_clipped_fraction=float(np.abs(np.diag(removed)).max() / scale))
+                  residual_min_eigenvalue_m_n=ev_min, residual_max_eigenvalue_m_n=ev_max,
+                  residual_clipped_fraction=clipped)
     return R, health
+
+
+def nearest_psd(A) -> tuple[np.ndarray, float, float, float]:
+    """The nearest positive semi-definite matrix of symmetric ``A`` (negative eigenvalues
+    set to zero), ``A``'s smallest and largest eigenvalue, and the largest diagonal entry
+    removed over the largest kept (0 when nothing is removed)."""
+    A = np.asarray(A, float)
+    A = 0.5 * (A + A.T)
+    ev, vec = np.linalg.eigh(A)
+    if ev.size == 0:
+        return A, 0.0, 0.0, 0.0
+    if ev[0] >= 0.0:
+        return A, float(ev[0]), float(ev[-1]), 0.0
+    kept = (vec * np.maximum(ev, 0.0)) @ vec.T
+    kept = 0.5 * (kept + kept.T)
+    removed = float(np.diag(kept - A).max())
+    return kept, float(ev[0]), float(ev[-1]), removed / (float(np.abs(np.diag(kept)).max()) or 1.0)
 
 
 def tie_flexibilities(ground_statics: dict, track, track_config, progress=None) -> dict:

@@ -150,16 +150,6 @@ def couple_track_ground(ground, track, *, f_max_hz: float, constraint_spacing_m:
     return out
 
 
-def _psd(A: np.ndarray) -> tuple[np.ndarray, float, float, float]:
-    """Nearest positive semi-definite matrix of symmetric ``A``, its smallest and largest
-    eigenvalue before, and the largest removed diagonal entry over the largest kept."""
-    A = 0.5 * (A + A.T)
-    w, V = np.linalg.eigh(A)
-    kept = (V * np.clip(w, 0.0, None)) @ V.T
-    removed = np.diag(kept - A).max(initial=0.0)
-    return kept, float(w[0]), float(w[-1]), float(removed / max(np.diag(kept).max(initial=0.0), 1e-300))
-
-
 def residual_tie_flexibilities(ground, track, Cg, Ct, tie_statics: dict):
     """Residual flexibilities of the track-ground ties: what each side's damped modes
     do not carry of its full static flexibility there.
@@ -179,7 +169,7 @@ def residual_tie_flexibilities(ground, track, Cg, Ct, tie_statics: dict):
     -------
     H : (n_ties, n_ties), cross : (n_rail, n_ties), health : dict
     """
-    from railvib.statics import modal_static_flexibility
+    from railvib.statics import modal_static_flexibility, nearest_psd
 
     for name, d in (("ground", ground), ("track", track)):
         if getattr(d, "n_jordan", 0):
@@ -204,8 +194,8 @@ def residual_tie_flexibilities(ground, track, Cg, Ct, tie_statics: dict):
         raise ValueError(f"the tie statics hold {F_rc.shape[0]} rail DOFs, the track's rail group {rail.size}")
     gU, gW = Cg @ ground.shapes, Cg @ ground.left
     tU, tW = Ct @ track.shapes, Ct @ track.left
-    Hg, g_min, g_max, g_clip = _psd(G_cc - modal_static_flexibility(ground.eigenvalues, gU, gW))
-    Ht, t_min, t_max, t_clip = _psd(F_cc - modal_static_flexibility(track.eigenvalues, tU, tW))
+    Hg, g_min, g_max, g_clip = nearest_psd(G_cc - modal_static_flexibility(ground.eigenvalues, gU, gW))
+    Ht, t_min, t_max, t_clip = nearest_psd(F_cc - modal_static_flexibility(track.eigenvalues, tU, tW))
     cross = F_rc - modal_static_flexibility(track.eigenvalues, track.shapes[rail], tW)
     health = dict(n_ties=int(gi.size), ground_residual_min_eigenvalue_m_n=g_min,
                   ground_residual_max_eigenvalue_m_n=g_max, ground_residual_clipped_fraction=g_clip,

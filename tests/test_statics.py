@@ -167,3 +167,20 @@ def test_a_residual_with_negative_eigenvalues_is_made_positive_semidefinite():
     R2, h2 = statics.static_correction(F_full, 0.5 * F_modal, y)
     assert h2["residual_clipped_fraction"] < 1e-9
     np.testing.assert_allclose(R2, F_full - 0.5 * F_modal, atol=1e-12 * np.abs(R2).max())
+
+
+def test_nearest_psd_reports_the_eigenvalues_and_what_it_removed():
+    """statics.nearest_psd (shared by the rail's static correction and the residual
+    ties): a positive definite matrix comes back unchanged with its own extreme
+    eigenvalues; an indefinite one loses exactly its negative part."""
+    rng = np.random.default_rng(8)
+    Q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    ev = np.array([1e-9, 2e-9, 3e-9, 4e-9, 5e-9, 6e-9])
+    A = (Q * ev) @ Q.T
+    kept, lo, hi, clipped = statics.nearest_psd(A)
+    np.testing.assert_allclose(kept, 0.5 * (A + A.T), rtol=0, atol=1e-24)
+    assert lo == pytest.approx(1e-9, rel=1e-6) and hi == pytest.approx(6e-9, rel=1e-6) and clipped == 0.0
+    ev[0] = -2e-9
+    kept, lo, hi, clipped = statics.nearest_psd((Q * ev) @ Q.T)
+    np.testing.assert_allclose(kept, (Q * np.maximum(ev, 0)) @ Q.T, rtol=0, atol=1e-22)
+    assert lo == pytest.approx(-2e-9, rel=1e-6) and clipped > 0
